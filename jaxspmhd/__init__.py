@@ -1,0 +1,27 @@
+"""jaxspmhd: differentiable, jit-compiled smoothed-particle (magneto)hydrodynamics."""
+
+__version__ = "0.1.0"
+
+from .box import Box  # noqa: E402
+from .integrator import advance, initialise, make_step  # noqa: E402
+from .kernels import CubicSpline, WendlandC4, get_kernel  # noqa: E402
+from .neighbours import NeighbourList, build_neighbour_list  # noqa: E402
+from .precision import enable_float64  # noqa: E402
+from .state import Config, Params, State  # noqa: E402
+
+__all__ = [
+    "Box",
+    "Config",
+    "CubicSpline",
+    "NeighbourList",
+    "Params",
+    "State",
+    "WendlandC4",
+    "__version__",
+    "advance",
+    "build_neighbour_list",
+    "enable_float64",
+    "get_kernel",
+    "initialise",
+    "make_step",
+]

@@ -1,0 +1,345 @@
+"""The run loop: jitted chunks of steps between host-side neighbour builds and outputs.
+
+Writes the run directory of DESIGN.md Sect. 3, shows a progress bar (time, step, dt,
+particle updates per second), and on a non-finite value stops with a message naming the
+step, field and particle, keeping the last good state as ``last_good.hdf5`` beside the
+snapshots already written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time as wallclock
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import __version__, eos, io
+from .diagnostics import global_diagnostics
+from .integrator import (
+    LIST_INVALID,
+    NOT_FINITE,
+    REACHED_T_STOP,
+    advance,
+    initialise,
+    make_step,
+)
+from .neighbours import NeighbourList, build_neighbour_list, grown_capacity, is_valid
+from .problems import Setup
+from .state import Config, Params, State
+from .validation import check_state
+
+
+class SimulationError(RuntimeError):
+    """A run stopped because the solution became invalid (NaN or inf)."""
+
+
+class NeighbourManager:
+    """Builds neighbour lists with a stable capacity (one compiled step), regrowing the
+    capacity on overflow and the skin when a single step outruns it."""
+
+    def __init__(self, config: Config, capacity: int | None = None):
+        self.config = config
+        self.capacity = capacity
+        self.skin = config.skin
+        self.builds = 0
+        self.build_seconds = 0.0
+
+    def build(self, state: State) -> NeighbourList:
+        t0 = wallclock.perf_counter()
+        support = self.config.kernel.support
+        while True:
+            nbr = build_neighbour_list(
+                state.position,
+                state.smoothing_length,
+                self.config.box,
+                support,
+                self.skin,
+                self.capacity,
+            )
+            if self.capacity is None or nbr.overflowed:
+                self.capacity = grown_capacity(int(nbr.required_capacity))
+                continue
+            break
+        self.builds += 1
+        self.build_seconds += wallclock.perf_counter() - t0
+        return nbr
+
+    def widen_skin(self) -> None:
+        self.skin *= 1.5
+
+
+@dataclass
+class RunResult:
+    state: State
+    steps: int
+    wall_seconds: float
+    updates_per_second: float
+    neighbour_builds: int
+    neighbour_seconds: float
+    run_dir: Path | None
+
+
+def settle(
+    config: Config,
+    params: Params,
+    state: State,
+    nbrs: NeighbourManager,
+    init=None,
+    max_rounds: int = 8,
+):
+    """Solve h and fill the rates, rebuilding the list until it covers the solved h."""
+    init = init or jax.jit(lambda s, p, n: initialise(config, p, s, n))
+    nbr = nbrs.build(state)
+    for _ in range(max_rounds):
+        new = init(state, params, nbr)
+        if bool(
+            is_valid(
+                nbr, new.position, new.smoothing_length, config.box, config.kernel.support
+            )
+        ):
+            return new, nbr
+        state = state.replace(smoothing_length=new.smoothing_length)
+        nbr = nbrs.build(state)
+    raise SimulationError(
+        "smoothing lengths did not converge while settling the initial "
+        "state; check the particle distribution and masses"
+    )
+
+
+def _first_non_finite(state: State) -> tuple[str, int]:
+    for field in dataclasses.fields(state):
+        value = np.asarray(getattr(state, field.name))
+        if value.ndim == 0 or not np.issubdtype(value.dtype, np.floating):
+            continue
+        bad = ~np.isfinite(value.reshape(value.shape[0], -1)).all(axis=1)
+        if bad.any():
+            return field.name, int(np.argmax(bad))
+    return "unknown", -1
+
+
+class Run:
+    """One simulation: a Setup, its output directory and the compiled functions."""
+
+    def __init__(
+        self,
+        setup: Setup,
+        run_dir=None,
+        *,
+        problem: str = "custom",
+        scheme: str = "hydro",
+        chunk_steps: int = 32,
+        progress: bool = True,
+    ):
+        self.setup = setup
+        self.config = setup.config
+        self.params = setup.params
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.problem = problem
+        self.scheme = scheme
+        self.chunk_steps = int(chunk_steps)
+        self.progress = progress
+        self.nbrs = NeighbourManager(self.config)
+        config = self.config
+        self._step = make_step(config)
+        self._advance = jax.jit(
+            lambda s, p, n, t: advance(self._step, s, p, n, t, self.chunk_steps)
+        )
+        self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n))
+
+    # -- output -------------------------------------------------------------------------
+    def parameters(self) -> dict[str, Any]:
+        opts = {k: v for k, v in self.setup.options.items()}
+        params = {k: float(np.asarray(v)) for k, v in self.params.__dict__.items()}
+        return {**opts, **params, "problem": self.problem, "scheme": self.scheme}
+
+    def write_snapshot(
+        self, state: State, index: int | None = None, name: str | None = None
+    ):
+        if self.run_dir is None:
+            return None
+        path = self.run_dir / (name or io.snapshot_name(index))
+        p = eos.pressure(self.config, self.params, state.density, state.internal_energy)
+        return io.write_snapshot(
+            path,
+            state,
+            self.config,
+            scheme=self.scheme,
+            pressure=p,
+            parameters=self.parameters(),
+        )
+
+    def write_run_json(self, result: RunResult | None, status: str) -> None:
+        if self.run_dir is None:
+            return
+        payload = {
+            "package": "jaxspmhd",
+            "version": __version__,
+            "jax_version": jax.__version__,
+            "device": str(jax.devices()[0]),
+            "problem": self.problem,
+            "scheme": self.scheme,
+            "status": status,
+            "options": self.setup.options,
+            "parameters": {
+                k: float(np.asarray(v)) for k, v in self.params.__dict__.items()
+            },
+            "config": {
+                "box": dataclasses.asdict(self.config.box),
+                "kernel": self.config.kernel.name,
+                "support": self.config.kernel.support,
+                "h_fact": self.config.h_fact,
+                "eos": self.config.eos,
+                "newton_iterations": self.config.newton_iterations,
+                "viscosity_switch": self.config.viscosity_switch,
+                "conductivity": self.config.conductivity,
+                "hydro_forces": self.config.hydro_forces,
+                "skin": self.config.skin,
+                "batch_size": self.config.batch_size,
+                "chunk_steps": self.chunk_steps,
+            },
+            "output_times": [float(t) for t in self.setup.output_times],
+            "n_particles": self.setup.state.n_particles,
+        }
+        if result is not None:
+            payload["timing"] = {
+                "wall_seconds": result.wall_seconds,
+                "steps": result.steps,
+                "particle_updates_per_second": result.updates_per_second,
+                "neighbour_builds": result.neighbour_builds,
+                "neighbour_build_seconds": result.neighbour_seconds,
+            }
+        io.write_json(self.run_dir / "run.json", payload)
+
+    # -- the loop -----------------------------------------------------------------------
+    def execute(self, state: State | None = None, *, first_output: int = 0) -> RunResult:
+        """Run from ``state`` (default: the set-up, settled) to the last output time.
+
+        A state read from a snapshot (restart) already carries its rates and dt, and
+        continues the same sequence of steps.
+        """
+        config, params = self.config, self.params
+        times = np.asarray(self.setup.output_times)
+        fresh = state is None
+        state = self.setup.state if fresh else state
+        check_state(state, config)
+        if fresh:
+            state, nbr = settle(config, params, state, self.nbrs, self._init)
+        else:
+            nbr = self.nbrs.build(state)
+        diag = None
+        if self.run_dir is not None:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            self.write_run_json(None, "running")
+            diag = io.DiagnosticsFile(self.run_dir / "diagnostics.csv", append=not fresh)
+        index = first_output
+        t_now = float(state.time)
+        if fresh and times[0] <= t_now:
+            self.write_snapshot(state, index)
+            if diag:
+                diag.write(global_diagnostics(state))
+        pending = [t for t in times if t > t_now * (1 + 1e-12) + 1e-300]
+        n = state.n_particles
+        start_step = int(state.step)
+        bar = _progress_bar(self.progress, float(times[-1]), t_now)
+        t0 = wallclock.perf_counter()
+        compute_seconds = 0.0
+        dtype = state.time.dtype
+        steps_since_build = 0
+        try:
+            for t_out in pending:
+                index += 1
+                target = jnp.asarray(t_out, dtype=dtype)
+                while True:
+                    c0 = wallclock.perf_counter()
+                    new, status = self._advance(state, params, nbr, target)
+                    status = int(status)
+                    taken = int(new.step) - int(state.step)
+                    compute_seconds += wallclock.perf_counter() - c0
+                    state = new
+                    steps_since_build += taken
+                    if diag and taken:
+                        row = global_diagnostics(state)
+                        row["updates_per_s"] = (
+                            (int(state.step) - start_step) * n / max(compute_seconds, 1e-9)
+                        )
+                        diag.write(row)
+                    if bar is not None:
+                        _update_bar(
+                            bar, state, n, int(state.step) - start_step, compute_seconds
+                        )
+                    if status == REACHED_T_STOP:
+                        break
+                    if status == NOT_FINITE:
+                        self._fail(state, nbr)
+                    if status == LIST_INVALID:
+                        if steps_since_build == 0:
+                            self.nbrs.widen_skin()
+                        nbr = self.nbrs.build(state)
+                        steps_since_build = 0
+                self.write_snapshot(state, index)
+        finally:
+            if bar is not None:
+                bar.close()
+            if diag:
+                diag.close()
+        wall = wallclock.perf_counter() - t0
+        steps = int(state.step) - start_step
+        result = RunResult(
+            state,
+            steps,
+            wall,
+            steps * n / max(wall, 1e-9),
+            self.nbrs.builds,
+            self.nbrs.build_seconds,
+            self.run_dir,
+        )
+        self.write_run_json(result, "finished")
+        return result
+
+    def _fail(self, state: State, nbr: NeighbourList):
+        """Locate the first non-finite value of the rejected step and stop."""
+        t_stop = jnp.asarray(np.inf, dtype=state.time.dtype)
+        trial = jax.jit(self._step)(state, self.params, nbr, t_stop).state
+        field, particle = _first_non_finite(trial)
+        saved = self.write_snapshot(state, name="last_good.hdf5")
+        self.write_run_json(
+            None, f"failed: non-finite {field} at step {int(state.step) + 1}"
+        )
+        where = f"; last good state kept in {saved}" if saved else ""
+        raise SimulationError(
+            f"non-finite {field} of particle {particle} at step {int(state.step) + 1} "
+            f"(t = {float(state.time):.6g}, dt = {float(state.dt):.3g}){where}"
+        )
+
+
+def _progress_bar(enabled: bool, t_end: float, t_start: float):
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(
+        total=t_end,
+        initial=t_start,
+        unit="t",
+        bar_format=("{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}{postfix}]"),
+    )
+
+
+def _update_bar(bar, state: State, n: int, steps: int, seconds: float):
+    bar.n = float(state.time)
+    bar.set_postfix_str(
+        f"step={int(state.step)} dt={float(state.dt):.3g} "
+        f"updates/s={steps * n / max(seconds, 1e-9):.3g}",
+        refresh=False,
+    )
+    bar.refresh()
+
+
+def run(setup: Setup, run_dir=None, **kwargs) -> RunResult:
+    """Run a set-up to its last output time (see :class:`Run`)."""
+    return Run(setup, run_dir, **kwargs).execute()

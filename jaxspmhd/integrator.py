@@ -1,0 +1,250 @@
+"""Kick-drift-kick leapfrog with a global adaptive timestep, as pure jitted step
+functions (step factories in the style of jax-cfd).
+
+``make_step(config)`` returns ``step(state, params, nbr, t_stop) -> StepResult`` and
+``advance`` runs a fixed number of such steps under ``lax.scan``; a step that would
+leave the neighbour list's validity or produce a non-finite value is not taken (the
+state is held and the status says why), so the driver can rebuild the list or stop with
+the last good state. Both are differentiable (``lax.scan`` + ``lax.cond``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from . import neighbours
+from .hydro import hydro_rates, viscosity_switch_rate
+from .neighbours import NeighbourList
+from .sph import solve_density
+from .state import Config, Params, State
+
+RUNNING, REACHED_T_STOP, LIST_INVALID, NOT_FINITE = 0, 1, 2, 3
+STATUS_NAMES = {
+    RUNNING: "running",
+    REACHED_T_STOP: "reached t_stop",
+    LIST_INVALID: "neighbour list invalid",
+    NOT_FINITE: "non-finite values",
+}
+
+
+class Rates(NamedTuple):
+    density: jax.Array
+    smoothing_length: jax.Array
+    omega: jax.Array
+    acceleration: jax.Array
+    energy_rate: jax.Array
+    alpha_rate: jax.Array
+    signal_speed: jax.Array
+
+
+def compute_rates(
+    config: Config, params: Params, state: State, nbr: NeighbourList, time
+) -> Rates:
+    """Density and h (Newton–Raphson), then accelerations, du/dt and d alpha/dt."""
+    dens = solve_density(
+        config.kernel,
+        state.mass,
+        state.smoothing_length,
+        nbr.indices,
+        config.box,
+        state.position,
+        h_fact=config.h_fact,
+        iterations=config.newton_iterations,
+        batch_size=config.batch_size,
+    )
+    hydro = hydro_rates(
+        config,
+        params,
+        state.position,
+        state.velocity,
+        state.mass,
+        dens.smoothing_length,
+        dens.density,
+        dens.omega,
+        state.internal_energy,
+        state.viscosity_alpha,
+        nbr.indices,
+    )
+    acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
+    du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
+    if config.external_acceleration is not None:
+        acc = acc + config.external_acceleration(state.position, time, params)
+    if config.viscosity_switch:
+        alpha_rate = viscosity_switch_rate(
+            params,
+            state.viscosity_alpha,
+            hydro.velocity_divergence,
+            dens.smoothing_length,
+            hydro.sound_speed,
+        )
+    else:
+        alpha_rate = jnp.zeros_like(state.viscosity_alpha)
+    return Rates(
+        dens.density,
+        dens.smoothing_length,
+        dens.omega,
+        acc,
+        du,
+        alpha_rate,
+        hydro.signal_speed,
+    )
+
+
+def timestep(params: Params, smoothing_length, signal_speed, acceleration):
+    """Global dt = min(C_cour h / v_sig, C_force sqrt(h / |a|)) over particles."""
+    dt_courant = params.c_courant * jnp.min(smoothing_length / signal_speed)
+    acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
+    tiny = jnp.finfo(acc.dtype).tiny
+    dt_force = params.c_force * jnp.min(jnp.sqrt(smoothing_length / jnp.maximum(acc, tiny)))
+    return jnp.minimum(dt_courant, dt_force)
+
+
+def _with_rates(state: State, rates: Rates, params: Params) -> State:
+    return state.replace(
+        density=rates.density,
+        smoothing_length=rates.smoothing_length,
+        omega=rates.omega,
+        acceleration=rates.acceleration,
+        energy_rate=rates.energy_rate,
+        alpha_rate=rates.alpha_rate,
+        signal_speed=rates.signal_speed,
+        dt=timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration),
+    )
+
+
+def initialise(config: Config, params: Params, state: State, nbr: NeighbourList) -> State:
+    """Fill the rates and the first dt of a freshly built state (solves h first).
+
+    Imposes the prescribed velocity in kinematic mode.
+    """
+    if config.prescribed_velocity is not None:
+        state = state.replace(
+            velocity=config.prescribed_velocity(state.position, state.time, params)
+        )
+    return _with_rates(state, compute_rates(config, params, state, nbr, state.time), params)
+
+
+class StepResult(NamedTuple):
+    state: State
+    list_valid: jax.Array
+    finite: jax.Array
+
+
+def make_step(
+    config: Config,
+) -> Callable[[State, Params, NeighbourList, jax.Array], StepResult]:
+    """Build the pure KDK step for ``config``.
+
+    v^{n+1/2} = v^n + dt/2 a^n;  x^{n+1} = x^n + dt v^{n+1/2};  rates at x^{n+1} with the
+    predicted v* = v^{n+1/2} + dt/2 a^n;  v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the same for u
+    and the viscosity switch. dt is the state's dt clipped so as not to pass ``t_stop``.
+    """
+    box = config.box
+    support = config.kernel.support
+    kinematic = config.prescribed_velocity
+
+    def step(state: State, params: Params, nbr: NeighbourList, t_stop) -> StepResult:
+        dt = jnp.minimum(state.dt, t_stop - state.time)
+        lands = state.dt >= t_stop - state.time
+        t_new = jnp.where(lands, t_stop, state.time + dt)
+        half = 0.5 * dt
+        u_half = state.internal_energy + half * state.energy_rate
+        alpha_half = state.viscosity_alpha + half * state.alpha_rate
+        if kinematic is None:
+            v_half = state.velocity + half * state.acceleration
+            x_new = box.wrap(state.position + dt * v_half)
+            v_pred = v_half + half * state.acceleration
+        else:
+            # Midpoint rule along the imposed flow.
+            x_mid = state.position + half * kinematic(state.position, state.time, params)
+            x_new = box.wrap(
+                state.position + dt * kinematic(x_mid, state.time + half, params)
+            )
+            v_pred = kinematic(x_new, t_new, params)
+        predicted = state.replace(
+            position=x_new,
+            velocity=v_pred,
+            internal_energy=u_half + half * state.energy_rate,
+            viscosity_alpha=alpha_half + half * state.alpha_rate,
+        )
+        rates = compute_rates(config, params, predicted, nbr, t_new)
+        velocity = v_pred if kinematic is not None else v_half + half * rates.acceleration
+        alpha = alpha_half + half * rates.alpha_rate
+        if config.viscosity_switch:
+            alpha = jnp.clip(alpha, params.alpha_min, params.alpha)
+        new = _with_rates(
+            state.replace(
+                position=x_new,
+                velocity=velocity,
+                internal_energy=u_half + half * rates.energy_rate,
+                viscosity_alpha=alpha,
+                time=t_new,
+                step=state.step + 1,
+            ),
+            rates,
+            params,
+        )
+        valid = neighbours.is_valid(nbr, x_new, rates.smoothing_length, box, support)
+        finite = jnp.all(
+            jnp.asarray(
+                [
+                    jnp.all(jnp.isfinite(leaf))
+                    for leaf in (
+                        new.position,
+                        new.velocity,
+                        new.internal_energy,
+                        new.smoothing_length,
+                        new.density,
+                        new.acceleration,
+                        new.dt,
+                    )
+                ]
+            )
+        )
+        return StepResult(new, valid, finite)
+
+    return step
+
+
+def advance(step, state: State, params: Params, nbr: NeighbourList, t_stop, n_steps: int):
+    """Up to ``n_steps`` steps under ``lax.scan``, stopping (holding the state) at t_stop,
+    at the first step that the neighbour list does not cover, or at a non-finite value.
+
+    Returns (state, status) with status one of RUNNING, REACHED_T_STOP, LIST_INVALID,
+    NOT_FINITE; the state is the last good one.
+    """
+
+    def body(carry, _):
+        current, status = carry
+
+        def attempt(current):
+            result = step(current, params, nbr, t_stop)
+            new_status = jnp.where(
+                ~result.finite,
+                NOT_FINITE,
+                jnp.where(
+                    ~result.list_valid,
+                    LIST_INVALID,
+                    jnp.where(result.state.time >= t_stop, REACHED_T_STOP, RUNNING),
+                ),
+            )
+            accept = new_status <= REACHED_T_STOP
+            kept = jax.tree_util.tree_map(
+                lambda new, old: jnp.where(accept, new, old), result.state, current
+            )
+            return kept, new_status.astype(jnp.int32)
+
+        def hold(current):
+            return current, status
+
+        carry = lax.cond(status == RUNNING, attempt, hold, current)
+        return carry, None
+
+    start = jnp.where(state.time >= t_stop, REACHED_T_STOP, RUNNING).astype(jnp.int32)
+    (state, status), _ = lax.scan(body, (state, start), None, length=n_steps)
+    return state, status

@@ -1,0 +1,75 @@
+"""Problem registry: initial conditions with the paper's (and standard) set-ups."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..precision import require
+from ..state import Params
+from ..validation import InputError
+from . import sod, sound_wave
+from .base import COMMON_OPTIONS, Problem, Setup
+
+PROBLEMS: dict[str, Problem] = {p.name: p for p in (sod.PROBLEM, sound_wave.PROBLEM)}
+
+
+def get_problem(name: str) -> Problem:
+    try:
+        return PROBLEMS[name]
+    except KeyError:
+        raise InputError(
+            f"unknown problem {name!r}; valid problems: {sorted(PROBLEMS)}"
+        ) from None
+
+
+def problem_options(problem: Problem) -> dict[str, Any]:
+    """All options a problem accepts with their defaults: common options, physical
+    parameters (Params defaults) and the problem's own, later ones overriding."""
+    return {**COMMON_OPTIONS, **Params().__dict__, **problem.defaults}
+
+
+def _coerce(name: str, value: Any, default: Any) -> Any:
+    if not isinstance(value, str):
+        return value
+    try:
+        if isinstance(default, bool):
+            if value.lower() in ("1", "true", "yes", "on"):
+                return True
+            if value.lower() in ("0", "false", "no", "off"):
+                return False
+            raise ValueError
+        if isinstance(default, int):
+            return int(value)
+        if isinstance(default, float):
+            return float(value)
+    except ValueError:
+        raise InputError(
+            f"option {name}={value!r}: expected {type(default).__name__}"
+        ) from None
+    return value
+
+
+def build_setup(name: str, **overrides: Any) -> Setup:
+    """Build problem ``name`` with options overridden by keyword (strings are parsed)."""
+    problem = get_problem(name)
+    options = problem_options(problem)
+    unknown = sorted(set(overrides) - set(options))
+    if unknown:
+        raise InputError(
+            f"unknown option(s) {unknown} for problem {name!r}; valid options: "
+            f"{sorted(options)}"
+        )
+    for key, value in overrides.items():
+        options[key] = _coerce(key, value, options[key])
+    if options["dtype"] not in ("float32", "float64"):
+        raise InputError(f"dtype must be float32 or float64, got {options['dtype']!r}")
+    require(options["dtype"])
+    try:
+        return problem.build(options)
+    except ValueError as err:
+        if isinstance(err, InputError):
+            raise
+        raise InputError(str(err)) from err
+
+
+__all__ = ["PROBLEMS", "Problem", "Setup", "build_setup", "get_problem", "problem_options"]

@@ -1,0 +1,107 @@
+"""What every problem provides: a set-up from options, its defaults and its figures."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..kernels import get_kernel
+from ..state import Config, Params, State
+
+
+@dataclass
+class Setup:
+    """A ready-to-run problem: initial state (rates not yet filled), configuration,
+    parameters and output times (the last is t_end)."""
+
+    state: State
+    config: Config
+    params: Params
+    output_times: np.ndarray
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Problem:
+    name: str
+    description: str
+    defaults: dict[str, Any]
+    build: Callable[[dict[str, Any]], Setup]
+    plot: Callable | None = None
+
+
+# Options every problem accepts besides its own and the Params fields.
+COMMON_OPTIONS: dict[str, Any] = {
+    "dtype": "float32",
+    "kernel": "cubic",
+    "h_fact": 0.0,  # 0: the kernel's default
+    "newton_iterations": 2,
+    "skin": 0.2,
+    "batch_size": 2048,
+    "n_outputs": 4,
+}
+
+
+def make_config(options: dict[str, Any], **fixed) -> Config:
+    """Config from the common options plus problem-fixed fields."""
+    kernel = get_kernel(options["kernel"])
+    h_fact = float(options["h_fact"]) or kernel.default_h_fact
+    return Config(
+        kernel=kernel,
+        h_fact=h_fact,
+        newton_iterations=int(options["newton_iterations"]),
+        skin=float(options["skin"]),
+        batch_size=int(options["batch_size"]),
+        **fixed,
+    )
+
+
+def make_params(options: dict[str, Any]) -> Params:
+    names = Params.names()
+    values = {k: float(v) for k, v in options.items() if k in names}
+    return Params(**values).astype(options["dtype"])
+
+
+def make_state(
+    position, velocity, mass, internal_energy, smoothing_length, *, dtype, alpha=1.0
+) -> State:
+    """A State with zeroed rates; density is a placeholder until the first h solve."""
+    n = len(mass)
+    arr = lambda v: jnp.asarray(np.asarray(v, dtype=np.float64), dtype=dtype)  # noqa: E731
+    zeros = jnp.zeros(n, dtype=dtype)
+    h = arr(smoothing_length)
+    return State(
+        position=arr(position),
+        velocity=arr(velocity),
+        mass=arr(mass),
+        smoothing_length=h,
+        density=arr(np.asarray(mass) / np.asarray(smoothing_length) ** 3),
+        omega=jnp.ones(n, dtype=dtype),
+        internal_energy=arr(internal_energy),
+        viscosity_alpha=jnp.full(n, alpha, dtype=dtype),
+        acceleration=jnp.zeros((n, 3), dtype=dtype),
+        energy_rate=zeros,
+        alpha_rate=zeros,
+        signal_speed=jnp.ones(n, dtype=dtype),
+        particle_id=jnp.arange(n, dtype=jnp.int32),
+        time=jnp.asarray(0.0, dtype=dtype),
+        step=jnp.asarray(0, dtype=jnp.int32),
+        dt=jnp.asarray(0.0, dtype=dtype),
+    )
+
+
+def cubic_lattice(counts, spacing, lower) -> np.ndarray:
+    """Cell-centred cubic lattice: counts (nx, ny, nz) points of ``spacing`` from
+    ``lower`` (shape (nx * ny * nz, 3), x varying slowest)."""
+    axes = [lower[i] + (np.arange(counts[i]) + 0.5) * spacing for i in range(3)]
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=-1)
+
+
+def output_times(t_end: float, n_outputs: int) -> np.ndarray:
+    """n_outputs + 1 equally spaced times from 0 to t_end."""
+    return np.linspace(0.0, t_end, max(int(n_outputs), 1) + 1)

@@ -1,0 +1,102 @@
+"""3D Sod shock tube (Sod 1978): (rho, P) = (1, 1) for x < 0 and (0.125, 0.1) for x > 0,
+gamma = 5/3, at rest, t_end = 0.2.
+
+The tube is x in [-1, 1), periodic in all three axes, so a second interface sits at
+x = +-1; its waves do not reach -0.5 <= x <= 0.5 by t = 0.2, where the solution is
+compared with the exact one. Equal-mass particles on two cubic lattices whose spacings
+differ by a factor 2 give the 8:1 density ratio; the cross-section is ``width`` dense
+spacings (a multiple of 2), several smoothing lengths.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..box import Box
+from .base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_params,
+    make_state,
+    output_times,
+)
+
+LEFT = (1.0, 0.0, 1.0)
+RIGHT = (0.125, 0.0, 0.1)
+
+DEFAULTS = {
+    "n": 64,  # particles per unit length in the dense (left) state
+    "width": 12,  # cross-section in dense lattice spacings (even)
+    "t_end": 0.2,
+    "gamma": 5.0 / 3.0,
+    "alpha": 1.0,
+    "alpha_u": 1.0,
+}
+
+
+def build(options) -> Setup:
+    n = int(options["n"])
+    width = int(options["width"])
+    if n < 4 or n % 2:
+        raise ValueError(f"sod: n must be an even integer >= 4, got {n}")
+    if width < 2 or width % 2:
+        raise ValueError(f"sod: width must be an even integer >= 2, got {width}")
+    gamma = float(options["gamma"])
+    dx = 1.0 / n
+    size_yz = width * dx
+    dense = cubic_lattice((n, width, width), dx, (-1.0, 0.0, 0.0))
+    sparse = cubic_lattice((n // 2, width // 2, width // 2), 2 * dx, (0.0, 0.0, 0.0))
+    position = np.concatenate([dense, sparse])
+    on_left = position[:, 0] < 0
+    rho = np.where(on_left, LEFT[0], RIGHT[0])
+    p = np.where(on_left, LEFT[2], RIGHT[2])
+    mass = np.full(len(position), LEFT[0] * dx**3)
+    config = make_config(
+        options, box=Box((-1.0, 0.0, 0.0), (2.0, size_yz, size_yz)), eos="adiabatic"
+    )
+    h = config.h_fact * (mass / rho) ** (1.0 / 3.0)
+    state = make_state(
+        position,
+        np.zeros_like(position),
+        mass,
+        p / ((gamma - 1.0) * rho),
+        h,
+        dtype=options["dtype"],
+        alpha=float(options["alpha"]),
+    )
+    return Setup(
+        state,
+        config,
+        make_params(options),
+        output_times(float(options["t_end"]), int(options["n_outputs"])),
+        options,
+    )
+
+
+def exact_profiles(x, t, gamma):
+    """Exact (rho, v_x, P, u) at positions x, from the independent Riemann solver."""
+    from ..reference import exact_riemann
+
+    rho, v, p = exact_riemann(x, t, LEFT, RIGHT, gamma)
+    return rho, v, p, p / ((gamma - 1.0) * rho)
+
+
+def density_l1_error(position, density, t, gamma, lo=-0.5, hi=0.5) -> float:
+    """Mean |rho_SPH - rho_exact| over particles with lo <= x <= hi."""
+    x = np.asarray(position)[:, 0]
+    sel = (x >= lo) & (x <= hi)
+    exact = exact_profiles(x[sel], t, gamma)[0]
+    return float(np.mean(np.abs(np.asarray(density)[sel] - exact)))
+
+
+def plot(snapshot):
+    from ..plotting import shock_tube_figure
+
+    return shock_tube_figure(snapshot, exact_profiles, title="Sod shock tube (3D)")
+
+
+PROBLEM = Problem(
+    "sod", "3D Sod shock tube, gamma = 5/3, t_end = 0.2", DEFAULTS, build, plot
+)

@@ -1,0 +1,90 @@
+"""Linear sound wave in a 3D periodic unit cube: rho = 1 + A sin(2 pi x), P0 = 1,
+gamma = 5/3, travelling in +x at c = sqrt(gamma P0 / rho0). No viscosity by default.
+
+Particles sit on a cubic lattice displaced by xi = (A / k) cos(k x), which gives the
+density perturbation to first order; v_x = c A sin(k x), u = u0 (1 + (gamma - 1) A sin).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..box import Box
+from .base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_params,
+    make_state,
+    output_times,
+)
+
+DEFAULTS = {
+    "n": 16,  # particles per unit length
+    "amplitude": 1e-4,
+    "t_end": 1.0,
+    "gamma": 5.0 / 3.0,
+    "alpha": 0.0,
+    "alpha_u": 0.0,
+    "pressure": 1.0,
+}
+
+
+def build(options) -> Setup:
+    n = int(options["n"])
+    if n < 8:
+        raise ValueError(
+            f"sound-wave: n must be >= 8 (box >= two kernel supports), got {n}"
+        )
+    amp, gamma, p0 = (
+        float(options["amplitude"]),
+        float(options["gamma"]),
+        float(options["pressure"]),
+    )
+    k = 2 * np.pi
+    c = np.sqrt(gamma * p0)
+    x0 = cubic_lattice((n, n, n), 1.0 / n, (0.0, 0.0, 0.0))
+    position = x0.copy()
+    position[:, 0] = np.mod(x0[:, 0] + amp / k * np.cos(k * x0[:, 0]), 1.0)
+    phase = np.sin(k * x0[:, 0])
+    velocity = np.zeros_like(position)
+    velocity[:, 0] = c * amp * phase
+    u0 = p0 / (gamma - 1.0)
+    mass = np.full(len(position), 1.0 / n**3)
+    config = make_config(options, box=Box(), eos="adiabatic", conductivity=False)
+    h = np.full(len(position), config.h_fact / n)
+    state = make_state(
+        position,
+        velocity,
+        mass,
+        u0 * (1 + (gamma - 1) * amp * phase),
+        h,
+        dtype=options["dtype"],
+        alpha=float(options["alpha"]),
+    )
+    return Setup(
+        state,
+        config,
+        make_params(options),
+        output_times(float(options["t_end"]), int(options["n_outputs"])),
+        options,
+    )
+
+
+def wave_phase(position, velocity, k=2 * np.pi):
+    """Amplitude and phase of v_x(x) = a sin(k x + phi), least squares over particles."""
+    x = np.asarray(position)[:, 0]
+    v = np.asarray(velocity)[:, 0]
+    design = np.stack([np.sin(k * x), np.cos(k * x)], axis=-1)
+    (s, c), *_ = np.linalg.lstsq(design, v, rcond=None)
+    return float(np.hypot(s, c)), float(np.arctan2(c, s))
+
+
+def plot(snapshot):
+    from ..plotting import sound_wave_figure
+
+    return sound_wave_figure(snapshot)
+
+
+PROBLEM = Problem("sound-wave", "3D periodic linear sound wave", DEFAULTS, build, plot)

@@ -1,0 +1,277 @@
+"""The one pair-sum primitive of the code and the SPH operators built on it.
+
+Every interaction is "gather both ends of each pair, compute a pair term, sum onto the
+particle". Neighbours are a padded (N, K) matrix (sentinel N); rows are processed in
+chunks of ``batch_size`` particles with ``lax.map`` (a scan over chunks, each chunk
+vectorised), which keeps the working set in cache and measured fastest on CPU.
+
+Sign conventions: ``dx = x_a - x_b`` (minimum image), ``grad_a W_ab = dW/dr dx / r``,
+``q_ab = q_a - q_b``. Operators follow Price (2012, J. Comp. Phys. 231, 759), with
+``Omega_a`` the grad-h term (the paper's ``f_a = 1 / Omega_a``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from .box import Box
+from .kernels import Kernel
+
+PyTree = Any
+DEFAULT_BATCH_SIZE = 2048
+
+
+class Pair(NamedTuple):
+    """Geometry of the pairs of one particle a with its K listed neighbours b."""
+
+    dx: jax.Array  # (K, 3) x_a - x_b, minimum image
+    r: jax.Array  # (K,) |dx|, clamped away from zero where unused
+
+
+def pair_sum(
+    pair_term: Callable[[PyTree, PyTree, Pair], PyTree],
+    particles: PyTree,
+    indices: jax.Array,
+    box: Box,
+    position: jax.Array,
+    *,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+    with_max: bool = False,
+) -> PyTree:
+    """Sum ``pair_term(a, b, pair)`` over each particle's neighbours.
+
+    With ``with_max``, ``pair_term`` returns ``(sums, maxima)`` and the second pytree is
+    reduced by a maximum over neighbours instead (its terms must be >= 0: padded slots
+    give 0).
+
+    Args:
+      pair_term: function of the fields of particle a (a pytree of per-particle values),
+        the gathered fields of its K neighbours (leading axis K) and their geometry;
+        returns a pytree of (K, ...) pair contributions.
+      particles: pytree of (N, ...) fields.
+      indices: (N, K) neighbour ids padded with N; padded slots contribute nothing.
+      box: domain (minimum image).
+      position: (N, 3) positions.
+    Returns:
+      pytree of (N, ...) sums, the structure of ``pair_term``'s output.
+    """
+    n = indices.shape[0]
+    tiny = jnp.finfo(position.dtype).tiny ** 0.5
+
+    def one_particle(args):
+        a, x_a, row = args
+        valid = row < n
+        j = jnp.where(valid, row, 0)  # gathers clamp; masked below anyway
+        b = jax.tree_util.tree_map(lambda f: f[j], particles)
+        dx = box.minimum_image(x_a[None, :] - position[j])
+        r2 = jnp.where(valid, jnp.sum(dx * dx, axis=-1), 1.0)
+        r = jnp.sqrt(jnp.maximum(r2, tiny))
+        terms = pair_term(a, b, Pair(dx, r))
+
+        def masked_sum(t):
+            mask = valid.reshape(valid.shape + (1,) * (t.ndim - 1))
+            return jnp.sum(jnp.where(mask, t, 0.0), axis=0)
+
+        def masked_max(t):
+            mask = valid.reshape(valid.shape + (1,) * (t.ndim - 1))
+            return jnp.max(jnp.where(mask, t, 0.0), axis=0)
+
+        if with_max:
+            sums, maxima = terms
+            return (
+                jax.tree_util.tree_map(masked_sum, sums),
+                jax.tree_util.tree_map(masked_max, maxima),
+            )
+        return jax.tree_util.tree_map(masked_sum, terms)
+
+    size = min(batch_size, n)
+    return lax.map(one_particle, (particles, position, indices), batch_size=size)
+
+
+class Density(NamedTuple):
+    """Result of the density / smoothing-length solve."""
+
+    density: jax.Array  # (N,) rho_a = sum_b m_b W(r_ab, h_a), self included
+    smoothing_length: jax.Array  # (N,) h_a
+    omega: jax.Array  # (N,) Omega_a = 1 + h_a/(3 rho_a) d rho_a / d h_a (1 / f_a)
+    residual: jax.Array  # (N,) |rho_sum - rho(h)| / rho(h) at the returned h
+
+
+def _density_sums(kernel: Kernel, mass, h, indices, box, position, batch_size):
+    def term(a, b, pair):
+        return (
+            b["m"] * kernel.value(pair.r, a["h"]),
+            b["m"] * kernel.h_derivative(pair.r, a["h"]),
+        )
+
+    fields = {"m": mass, "h": h}
+    rho, drho_dh = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    zero = jnp.zeros_like(h)
+    rho = rho + mass * kernel.value(zero, h)
+    drho_dh = drho_dh + mass * kernel.h_derivative(zero, h)
+    return rho, drho_dh
+
+
+def solve_density(
+    kernel: Kernel,
+    mass,
+    smoothing_length_guess,
+    indices,
+    box: Box,
+    position,
+    *,
+    h_fact: float,
+    iterations: int = 2,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+) -> Density:
+    """Solve rho_a = sum_b m_b W(r_ab, h_a) together with h_a = h_fact (m_a/rho_a)^(1/3).
+
+    Newton–Raphson on f(h) = rho_sum(h) - m (h_fact/h)^3 (Price 2012, Sect. 2.6), a fixed
+    number of ``iterations`` under jit, each step limited to a factor 1.2 either way (the
+    neighbour-list check afterwards catches any h beyond what the list covers). Density and
+    Omega are then evaluated at the final h, so they are exactly consistent with it;
+    ``residual`` measures how far the pair (rho, h) is from the constraint.
+    """
+    h = smoothing_length_guess
+    for _ in range(iterations):
+        rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
+        rho_h = mass * (h_fact / h) ** 3
+        f = rho - rho_h
+        df = drho_dh + 3.0 * rho_h / h
+        h_new = h - f / jnp.where(df > 0, df, jnp.inf)
+        h = jnp.clip(h_new, h / 1.2, h * 1.2)
+    rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
+    omega = 1.0 + h / (3.0 * rho) * drho_dh
+    rho_h = mass * (h_fact / h) ** 3
+    return Density(rho, h, omega, jnp.abs(rho - rho_h) / rho_h)
+
+
+def _operator(kernel, quantity_term, fields, indices, box, position, batch_size):
+    """Shared form -(1/(Omega_a rho_a)) sum_b m_b T(q_ab, grad_a W_ab(h_a))."""
+
+    def term(a, b, pair):
+        grad_w = kernel.gradient(pair.dx, pair.r, a["h"])
+        return b["m"][:, None] * quantity_term(a["q"] - b["q"], grad_w)
+
+    total = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    return -total / (fields["omega"] * fields["rho"])[:, None]
+
+
+def divergence(
+    kernel,
+    vector,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(div V)_a = -(1/(Omega_a rho_a)) sum_b m_b V_ab . grad_a W_ab(h_a) (Price 2012,
+    Eq. 79 with grad-h); the paper's Eq. 7 for div A is this operator. Shape (N,)."""
+    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def dot(q_ab, grad_w):
+        return jnp.sum(q_ab * grad_w, axis=-1, keepdims=True)
+
+    return _operator(kernel, dot, fields, indices, box, position, batch_size)[:, 0]
+
+
+def curl(
+    kernel,
+    vector,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(curl V)_a = (1/(Omega_a rho_a)) sum_b m_b V_ab x grad_a W_ab(h_a) (Price 2012,
+    Eq. 80), written as -(1/(Omega rho)) sum m_b grad_a W_ab x V_ab; B = curl A of paper
+    Eq. 2 uses it. Shape (N, 3)."""
+    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def cross(q_ab, grad_w):
+        return jnp.cross(grad_w, q_ab)
+
+    return _operator(kernel, cross, fields, indices, box, position, batch_size)
+
+
+def gradient(
+    kernel,
+    scalar,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(grad phi)_a = -(1/(Omega_a rho_a)) sum_b m_b phi_ab grad_a W_ab(h_a), exact for
+    linear phi up to the kernel's discrete normalisation. Shape (N, 3)."""
+    fields = {"q": scalar, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def scale(q_ab, grad_w):
+        return q_ab[:, None] * grad_w
+
+    return _operator(kernel, scale, fields, indices, box, position, batch_size)
+
+
+def laplacian(
+    kernel,
+    quantity,
+    mass,
+    h,
+    density,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """Brookshaw (1985) Laplacian, (lap q)_a = 2 sum_b (m_b/rho_b) q_ab (dW_ab/dr)/r_ab
+    with the symmetrised kernel W_ab = (W(h_a) + W(h_b))/2. ``quantity`` is (N,) or
+    (N, 3); returns the same shape."""
+    vector = quantity.ndim == 2
+    q = quantity if vector else quantity[:, None]
+    fields = {"q": q, "m": mass, "h": h, "rho": density}
+
+    def term(a, b, pair):
+        dw = 0.5 * (
+            kernel.radial_derivative(pair.r, a["h"])
+            + kernel.radial_derivative(pair.r, b["h"])
+        )
+        return (2.0 * b["m"] / b["rho"] * dw / pair.r)[:, None] * (a["q"] - b["q"])
+
+    out = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    return out if vector else out[:, 0]
+
+
+def kernel_smooth(
+    kernel, quantity, h, indices, box, position, batch_size=DEFAULT_BATCH_SIZE
+):
+    """Kernel-weighted average, paper Eq. 10: Q_a = sum_b Q_b W_ab / sum_b W_ab, the
+    particle's own term included, W at h_a, no volume weighting. Shape as ``quantity``."""
+    vector = quantity.ndim == 2
+    q = quantity if vector else quantity[:, None]
+    fields = {"q": q, "h": h}
+
+    def term(a, b, pair):
+        w = kernel.value(pair.r, a["h"])
+        return w[:, None] * b["q"], w
+
+    weighted, norm = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    w_self = kernel.value(jnp.zeros_like(h), h)
+    out = (weighted + w_self[:, None] * q) / (norm + w_self)[:, None]
+    return out if vector else out[:, 0]

@@ -1,0 +1,122 @@
+"""Particle state, physical parameters and static configuration (DESIGN.md Sect. 2)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+
+from .box import Box
+from .kernels import CubicSpline, Kernel
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class State:
+    """Immutable particle state. Shapes: N particles; vectors (N, 3).
+
+    ``acceleration``, ``energy_rate`` and ``alpha_rate`` are the rates from the last
+    force evaluation, which the kick-drift-kick integrator reuses for its first half
+    kick; ``dt`` is the step the next call will take (before clipping to an output time).
+    ``signal_speed`` is the largest signal speed of each particle's pairs.
+    """
+
+    position: jax.Array
+    velocity: jax.Array
+    mass: jax.Array
+    smoothing_length: jax.Array
+    density: jax.Array
+    omega: jax.Array
+    internal_energy: jax.Array
+    viscosity_alpha: jax.Array
+    acceleration: jax.Array
+    energy_rate: jax.Array
+    alpha_rate: jax.Array
+    signal_speed: jax.Array
+    particle_id: jax.Array
+    time: jax.Array
+    step: jax.Array
+    dt: jax.Array
+
+    @property
+    def n_particles(self) -> int:
+        return self.position.shape[0]
+
+    def replace(self, **changes) -> State:
+        return dataclasses.replace(self, **changes)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters: arrays, never static, so they can be vmapped and differentiated.
+
+    gamma: adiabatic index. alpha: artificial viscosity (the maximum when the switch is
+    on). alpha_min: floor of the switch. beta: quadratic viscosity coefficient.
+    alpha_u: artificial conductivity. switch_decay: sigma of the decay time
+    tau = h / (sigma c). c_courant, c_force: timestep factors. sound_speed: isothermal
+    sound speed.
+    """
+
+    gamma: jax.Array = 5.0 / 3.0
+    alpha: jax.Array = 1.0
+    alpha_min: jax.Array = 0.1
+    beta: jax.Array = 2.0
+    alpha_u: jax.Array = 1.0
+    switch_decay: jax.Array = 0.1
+    c_courant: jax.Array = 0.3
+    c_force: jax.Array = 0.25
+    sound_speed: jax.Array = 1.0
+
+    def replace(self, **changes) -> Params:
+        return dataclasses.replace(self, **changes)
+
+    def astype(self, dtype) -> Params:
+        """All parameters as arrays of ``dtype``."""
+        return jax.tree_util.tree_map(lambda v: jnp.asarray(v, dtype=dtype), self)
+
+    @classmethod
+    def names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+
+EOS_KINDS = ("adiabatic", "isothermal")
+
+
+@dataclass(frozen=True)
+class Config:
+    """Static, hashable configuration: changing it recompiles the step.
+
+    external_acceleration: optional ``g(position, time, params) -> (N, 3)``.
+    prescribed_velocity: optional ``v(position, time, params) -> (N, 3)`` (kinematic
+      mode: velocities are imposed, hydrodynamic accelerations are not applied).
+    """
+
+    box: Box = Box()
+    kernel: Kernel = CubicSpline()
+    h_fact: float = 1.2
+    eos: str = "adiabatic"
+    newton_iterations: int = 2
+    viscosity_switch: bool = False
+    conductivity: bool = True
+    hydro_forces: bool = True
+    external_acceleration: Callable | None = field(default=None, compare=True)
+    prescribed_velocity: Callable | None = field(default=None, compare=True)
+    batch_size: int = 2048
+    skin: float = 0.2
+
+    def __post_init__(self):
+        if self.eos not in EOS_KINDS:
+            raise ValueError(f"unknown eos {self.eos!r}; valid: {list(EOS_KINDS)}")
+        if self.h_fact <= 0:
+            raise ValueError(f"h_fact must be > 0, got {self.h_fact}")
+        if self.newton_iterations < 0:
+            raise ValueError("newton_iterations must be >= 0")
+        if self.skin <= 0:
+            raise ValueError(f"skin must be > 0, got {self.skin}")
+
+    def replace(self, **changes) -> Config:
+        return dataclasses.replace(self, **changes)
