@@ -90,7 +90,30 @@ class WendlandC4(Kernel):
         return -14.0 / 3.0 * q * (1.0 + 2.5 * q) * t**5
 
 
-KERNELS: dict[str, Kernel] = {k.name: k for k in (CubicSpline(), WendlandC4())}
+@dataclass(frozen=True)
+class QuinticSpline(Kernel):
+    """M6 quintic B-spline (Schoenberg 1946; Price 2012 Eq. 9), support 3h,
+    sigma = 1/(120 pi) in 3D: w = (3-q)^5 - 6 (2-q)^5 + 15 (1-q)^5 (terms with a
+    negative base dropped). Phantom's shock-tube kernel, with h_fact = 1.0 (about 113
+    neighbours)."""
+
+    name: str = "quintic"
+    support: float = 3.0
+    sigma: float = 1.0 / (120.0 * math.pi)
+    default_h_fact: float = 1.0
+
+    def shape(self, q):
+        t3, t2, t1 = (jnp.maximum(c - q, 0.0) for c in (3.0, 2.0, 1.0))
+        return t3**5 - 6.0 * t2**5 + 15.0 * t1**5
+
+    def shape_derivative(self, q):
+        t3, t2, t1 = (jnp.maximum(c - q, 0.0) for c in (3.0, 2.0, 1.0))
+        return -5.0 * t3**4 + 30.0 * t2**4 - 75.0 * t1**4
+
+
+KERNELS: dict[str, Kernel] = {
+    k.name: k for k in (CubicSpline(), QuinticSpline(), WendlandC4())
+}
 
 
 def get_kernel(name: str) -> Kernel:

@@ -1,0 +1,104 @@
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxspmhd.box import Box
+from jaxspmhd.driver import NeighbourManager
+from jaxspmhd.neighbours import brute_force_pairs, build_neighbour_list, is_valid
+from jaxspmhd.state import Config
+
+SUPPORT, SKIN = 2.0, 0.1
+
+
+def listed_pairs(nbr):
+    m = np.asarray(nbr.indices)
+    n = m.shape[0]
+    rows, cols = np.nonzero(m < n)
+    return {(int(a), int(m[a, c])) for a, c in zip(rows, cols, strict=True)}
+
+
+def uniform(rng, n=1500):
+    return rng.random((n, 3)), 0.05 * (1 + rng.random(n))
+
+
+def clustered(rng, n=1500):
+    centres = rng.random((5, 3))
+    x = (centres[rng.integers(0, 5, n)] + 0.04 * rng.normal(size=(n, 3))) % 1.0
+    return x, np.full(n, 0.02) * (1 + rng.random(n))
+
+
+def straddling(rng, n=1500):
+    # Particles hugging the faces and corners of the periodic cube.
+    x = rng.random((n, 3))
+    x = np.where(rng.random((n, 3)) < 0.5, x * 0.05, 1 - x * 0.05) % 1.0
+    return x, np.full(n, 0.04)
+
+
+@pytest.mark.parametrize("distribution", [uniform, clustered, straddling])
+def test_periodic_list_equals_brute_force(distribution):
+    x, h = distribution(np.random.default_rng(1))
+    box = Box()
+    nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN)
+    assert not nbr.overflowed
+    expected = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
+    got = listed_pairs(nbr)
+    assert got == expected, f"missing {len(expected - got)}, extra {len(got - expected)}"
+    # Symmetric (gather and scatter neighbours) and self-free.
+    assert all((b, a) in got for a, b in got)
+    assert all(a != b for a, b in got)
+
+
+def test_mixed_periodicity_and_open_box():
+    rng = np.random.default_rng(2)
+    x, h = uniform(rng, 1200)
+    for periodic in [(True, False, True), (False, False, False)]:
+        box = Box(periodic=periodic)
+        nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN)
+        assert listed_pairs(nbr) == brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
+
+
+def test_rows_are_sorted_and_padded_with_sentinel():
+    x, h = uniform(np.random.default_rng(3), 500)
+    nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN)
+    m = np.asarray(nbr.indices)
+    assert np.all(np.diff(m, axis=1) >= 0)
+    assert m.max() == len(x)  # sentinel present in padded slots
+
+
+def test_overflow_detected_and_regrown():
+    x, h = uniform(np.random.default_rng(4), 800)
+    small = build_neighbour_list(
+        jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN, capacity=8
+    )
+    assert small.overflowed and int(small.required_capacity) > 8
+    manager = NeighbourManager(Config(skin=SKIN), capacity=8)
+    from jaxspmhd.problems.base import make_state
+
+    state = make_state(
+        x, np.zeros_like(x), np.ones(len(x)), np.ones(len(x)), h, dtype="float64"
+    )
+    nbr = manager.build(state)
+    assert not nbr.overflowed and manager.capacity >= int(nbr.required_capacity)
+    assert listed_pairs(nbr) == brute_force_pairs(x, h, Box(), SUPPORT * (1 + SKIN))
+
+
+def test_validity_tracks_displacement_and_h_growth():
+    x, h = uniform(np.random.default_rng(5), 400)
+    box = Box()
+    nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN)
+    skin = np.asarray(nbr.skin_length)
+    assert bool(is_valid(nbr, jnp.asarray(x), jnp.asarray(h), box, SUPPORT))
+    # The particle with the smallest skin moved by just under / over half of it.
+    i = int(np.argmin(skin))
+    for factor, expect in [(0.49, True), (0.51, False)]:
+        moved = x.copy()
+        moved[i, 0] += factor * skin[i]
+        assert (
+            bool(is_valid(nbr, jnp.asarray(moved), jnp.asarray(h), box, SUPPORT)) is expect
+        )
+    grown = h.copy()
+    grown[i] += 1.01 * skin[i] / SUPPORT
+    assert not bool(is_valid(nbr, jnp.asarray(x), jnp.asarray(grown), box, SUPPORT))
+    # Moving the whole set across the periodic boundary by a tiny shift stays valid.
+    shifted = (x + 1e-4 * skin.min()) % 1.0
+    assert bool(is_valid(nbr, jnp.asarray(shifted), jnp.asarray(h), box, SUPPORT))
