@@ -147,7 +147,7 @@ class Run:
         config = self.config
         self._step = make_step(config)
         self._advance = jax.jit(
-            lambda s, p, n, t: advance(self._step, s, p, n, t, self.chunk_steps)
+            lambda s, p, n, t, k: advance(self._step, s, p, n, t, self.chunk_steps, k)
         )
         self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n))
 
@@ -250,13 +250,14 @@ class Run:
         compute_seconds = 0.0
         dtype = state.time.dtype
         steps_since_build = 0
+        no_limit = jnp.asarray(np.iinfo(np.int32).max, dtype=jnp.int32)
         try:
             for t_out in pending:
                 index += 1
                 target = jnp.asarray(t_out, dtype=dtype)
                 while True:
                     c0 = wallclock.perf_counter()
-                    new, status = self._advance(state, params, nbr, target)
+                    new, status = self._advance(state, params, nbr, target, no_limit)
                     status = int(status)
                     taken = int(new.step) - int(state.step)
                     compute_seconds += wallclock.perf_counter() - c0
@@ -300,6 +301,31 @@ class Run:
         )
         self.write_run_json(result, "finished")
         return result
+
+    def steps(self, n_steps: int, state: State | None = None) -> State:
+        """Take exactly ``n_steps`` steps (no output, no time limit) from ``state`` or the
+        settled set-up, rebuilding neighbour lists as needed; for scripts and tests."""
+        if state is None:
+            check_state(self.setup.state, self.config)
+            state, nbr = settle(
+                self.config, self.params, self.setup.state, self.nbrs, self._init
+            )
+        else:
+            nbr = self.nbrs.build(state)
+        target = int(state.step) + n_steps
+        t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
+        stop = jnp.asarray(target, dtype=jnp.int32)
+        while int(state.step) < target:
+            before = int(state.step)
+            state, status = self._advance(state, self.params, nbr, t_inf, stop)
+            status = int(status)
+            if status == NOT_FINITE:
+                self._fail(state, nbr)
+            if status == LIST_INVALID:
+                if int(state.step) == before:
+                    self.nbrs.widen_skin()
+                nbr = self.nbrs.build(state)
+        return state
 
     def _fail(self, state: State, nbr: NeighbourList):
         """Locate the first non-finite value of the rejected step and stop."""

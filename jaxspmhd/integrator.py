@@ -211,13 +211,28 @@ def make_step(
     return step
 
 
-def advance(step, state: State, params: Params, nbr: NeighbourList, t_stop, n_steps: int):
-    """Up to ``n_steps`` steps under ``lax.scan``, stopping (holding the state) at t_stop,
-    at the first step that the neighbour list does not cover, or at a non-finite value.
+def advance(
+    step,
+    state: State,
+    params: Params,
+    nbr: NeighbourList,
+    t_stop,
+    n_steps: int,
+    step_stop=None,
+):
+    """Up to ``n_steps`` steps under ``lax.scan``, stopping (holding the state) at t_stop
+    or when ``state.step`` reaches ``step_stop``, at the first step that the neighbour
+    list does not cover, or at a non-finite value.
 
     Returns (state, status) with status one of RUNNING, REACHED_T_STOP, LIST_INVALID,
     NOT_FINITE; the state is the last good one.
     """
+
+    if step_stop is None:
+        step_stop = jnp.iinfo(jnp.int32).max
+
+    def done(s: State):
+        return (s.time >= t_stop) | (s.step >= step_stop)
 
     def body(carry, _):
         current, status = carry
@@ -230,7 +245,7 @@ def advance(step, state: State, params: Params, nbr: NeighbourList, t_stop, n_st
                 jnp.where(
                     ~result.list_valid,
                     LIST_INVALID,
-                    jnp.where(result.state.time >= t_stop, REACHED_T_STOP, RUNNING),
+                    jnp.where(done(result.state), REACHED_T_STOP, RUNNING),
                 ),
             )
             accept = new_status <= REACHED_T_STOP
@@ -245,6 +260,6 @@ def advance(step, state: State, params: Params, nbr: NeighbourList, t_stop, n_st
         carry = lax.cond(status == RUNNING, attempt, hold, current)
         return carry, None
 
-    start = jnp.where(state.time >= t_stop, REACHED_T_STOP, RUNNING).astype(jnp.int32)
+    start = jnp.where(done(state), REACHED_T_STOP, RUNNING).astype(jnp.int32)
     (state, status), _ = lax.scan(body, (state, start), None, length=n_steps)
     return state, status

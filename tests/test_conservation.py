@@ -1,0 +1,91 @@
+"""Conservation with random particle clouds (float64): the pairwise antisymmetric forces
+conserve linear and angular momentum to round-off; KDK keeps the energy error bounded."""
+
+import numpy as np
+import pytest
+
+from jaxspmhd.box import Box
+from jaxspmhd.diagnostics import global_diagnostics
+from jaxspmhd.driver import Run
+from jaxspmhd.problems.base import Setup, make_state
+from jaxspmhd.state import Config, Params
+
+N_STEPS = 100
+
+
+def run_cloud(x, v, u, box, n_steps=N_STEPS):
+    rng = np.random.default_rng(7)
+    n = len(x)
+    m = np.full(n, 1.0 / n) * (1 + 0.5 * rng.random(n))
+    h = np.full(n, 1.2 * n ** (-1 / 3))
+    config = Config(box=box, viscosity_switch=True)
+    params = Params(alpha=1.0, alpha_min=0.1).astype("float64")
+    state = make_state(x, v, m, u, h, dtype="float64")
+    run = Run(
+        Setup(state, config, params, np.array([0.0, 1.0])),
+        None,
+        progress=False,
+        chunk_steps=25,
+    )
+    start = run.steps(0)
+    end = run.steps(n_steps, start)
+    assert int(end.step) == n_steps
+    return start, end
+
+
+@pytest.fixture(scope="module")
+def periodic_cloud():
+    rng = np.random.default_rng(42)
+    n = 1000
+    return run_cloud(
+        rng.random((n, 3)), 0.3 * rng.normal(size=(n, 3)), 1.0 + 0.5 * rng.random(n), Box()
+    )
+
+
+@pytest.fixture(scope="module")
+def open_cloud():
+    rng = np.random.default_rng(43)
+    n = 1000
+    x = rng.normal(size=(n, 3)) * 0.3
+    # Cold, supersonic random motions: shocks and viscosity everywhere, slow expansion.
+    return run_cloud(
+        x,
+        0.05 * rng.normal(size=(n, 3)),
+        np.full(n, 0.01),
+        Box(periodic=(False, False, False)),
+    )
+
+
+def momentum_scale(state):
+    return float(
+        np.sum(np.asarray(state.mass) * np.linalg.norm(np.asarray(state.velocity), axis=1))
+    )
+
+
+@pytest.mark.parametrize("cloud", ["periodic_cloud", "open_cloud"])
+def test_linear_momentum_conserved_to_round_off(cloud, request):
+    start, end = request.getfixturevalue(cloud)
+    d0, d1 = global_diagnostics(start), global_diagnostics(end)
+    for axis in "xyz":
+        drift = abs(d1[f"p_{axis}"] - d0[f"p_{axis}"]) / momentum_scale(start)
+        assert drift < 1e-13, f"p_{axis} drift {drift:.2e} of sum m|v|"
+
+
+def test_angular_momentum_conserved_to_round_off(open_cloud):
+    start, end = open_cloud
+    d0, d1 = global_diagnostics(start), global_diagnostics(end)
+    x, v, m = (np.asarray(a) for a in (end.position, end.velocity, end.mass))
+    l_scale = float(np.sum(m * np.linalg.norm(x, axis=1) * np.linalg.norm(v, axis=1)))
+    for axis in "xyz":
+        drift = abs(d1[f"L_{axis}"] - d0[f"L_{axis}"]) / l_scale
+        assert drift < 1e-13, f"L_{axis} drift {drift:.2e}"
+
+
+@pytest.mark.parametrize("cloud", ["periodic_cloud", "open_cloud"])
+def test_total_energy_error_bounded(cloud, request):
+    start, end = request.getfixturevalue(cloud)
+    e0, e1 = global_diagnostics(start)["E_tot"], global_diagnostics(end)["E_tot"]
+    drift = abs(e1 - e0) / e0
+    # The pair sums conserve energy exactly; what remains is the O(dt^2) error of KDK
+    # with a global adaptive step in strongly dissipative flows (README, Validation).
+    assert drift < 2e-3, f"{cloud}: relative total energy change {drift:.2e} in 100 steps"
