@@ -86,7 +86,10 @@ def hydro_rates(
         du = b["m"] * coeff_a * vr * dw_a
         if use_conductivity:
             rho_ab = 0.5 * (a["rho"] + b["rho"])
-            v_sig_u = jnp.sqrt(jnp.abs(a["p"] - b["p"]) / rho_ab)
+            # sqrt with a zero-safe derivative, so gradients through equal pressures
+            # stay finite.
+            dp = jnp.abs(a["p"] - b["p"]) / rho_ab
+            v_sig_u = jnp.where(dp > 0, jnp.sqrt(jnp.where(dp > 0, dp, 1.0)), 0.0)
             mean_f = 0.5 * (dw_a / (a["omega"] * a["rho"]) + dw_b / (b["omega"] * b["rho"]))
             du = du + b["m"] * params.alpha_u * v_sig_u * (a["u"] - b["u"]) * mean_f
         div_v = b["m"] * vr * dw_a

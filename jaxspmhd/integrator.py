@@ -42,6 +42,16 @@ class Rates(NamedTuple):
     signal_speed: jax.Array
 
 
+def viscosity_alpha(config: Config, params: Params, state: State):
+    """Per-particle viscosity: the evolved switch value, or the parameter alpha for
+    constant viscosity (so alpha can be differentiated and vmapped)."""
+    if config.viscosity_switch:
+        return state.viscosity_alpha
+    return jnp.broadcast_to(params.alpha, state.viscosity_alpha.shape).astype(
+        state.viscosity_alpha.dtype
+    )
+
+
 def compute_rates(
     config: Config, params: Params, state: State, nbr: NeighbourList, time
 ) -> Rates:
@@ -67,7 +77,7 @@ def compute_rates(
         dens.density,
         dens.omega,
         state.internal_energy,
-        state.viscosity_alpha,
+        viscosity_alpha(config, params, state),
         nbr.indices,
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
@@ -177,6 +187,8 @@ def make_step(
         alpha = alpha_half + half * rates.alpha_rate
         if config.viscosity_switch:
             alpha = jnp.clip(alpha, params.alpha_min, params.alpha)
+        else:
+            alpha = viscosity_alpha(config, params, state)
         new = _with_rates(
             state.replace(
                 position=x_new,

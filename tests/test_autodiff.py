@@ -1,0 +1,74 @@
+"""Differentiating and batching whole runs: jax.grad through 20 steps equals central
+finite differences (float64); jax.vmap over parameters equals separate runs."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxspmhd.integrator import REACHED_T_STOP, advance, initialise, make_step
+from jaxspmhd.neighbours import build_neighbour_list
+from jaxspmhd.problems import build_setup
+
+N_STEPS = 20
+
+
+@pytest.fixture(scope="module")
+def wave_problem():
+    # A finite-amplitude sound wave steepening: viscosity acts on approaching pairs.
+    setup = build_setup("sound-wave", n=8, amplitude=0.05, alpha=0.5, alpha_u=0.5,
+                        dtype="float64")
+    config = setup.config.replace(conductivity=True)
+    state = setup.state
+    nbr = build_neighbour_list(state.position, state.smoothing_length, config.box,
+                               config.kernel.support, skin=0.5)
+    step = make_step(config)
+
+    @jax.jit
+    def final_kinetic_energy(params):
+        s = initialise(config, params, state, nbr)
+        s, status = advance(step, s, params, nbr, jnp.inf, N_STEPS, N_STEPS)
+        e_kin = 0.5 * jnp.sum(s.mass * jnp.sum(s.velocity**2, axis=1))
+        return e_kin, status
+
+    return setup.params, final_kinetic_energy
+
+
+def test_grad_wrt_viscosity_matches_finite_differences(wave_problem):
+    params, f = wave_problem
+    value, status = f(params)
+    assert int(status) == REACHED_T_STOP, "neighbour list must cover all 20 steps"
+
+    def energy(alpha):
+        return f(params.replace(alpha=alpha))[0]
+
+    alpha = params.alpha
+    grad = float(jax.grad(energy)(alpha))
+    eps = 1e-5
+    fd = float((energy(alpha + eps) - energy(alpha - eps)) / (2 * eps))
+    assert grad < 0, "more viscosity must remove kinetic energy"
+    assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
+
+
+def test_grad_wrt_conductivity_matches_finite_differences(wave_problem):
+    params, f = wave_problem
+
+    def energy(alpha_u):
+        return f(params.replace(alpha_u=alpha_u))[0]
+
+    grad = float(jax.grad(energy)(params.alpha_u))
+    eps = 1e-5
+    fd = float((energy(params.alpha_u + eps) - energy(params.alpha_u - eps)) / (2 * eps))
+    assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
+
+
+def test_vmap_over_parameters_equals_separate_runs(wave_problem):
+    params, f = wave_problem
+    alphas = jnp.asarray([0.2, 0.9])
+    batched = params.replace(alpha=alphas)
+    axes = jax.tree_util.tree_map(lambda _: None, params).replace(alpha=0)
+    energies, statuses = jax.vmap(f, in_axes=(axes,))(batched)
+    for i, a in enumerate(alphas):
+        single, _ = f(params.replace(alpha=a))
+        np.testing.assert_allclose(energies[i], single, rtol=1e-12)
+    assert float(energies[0]) > float(energies[1])
