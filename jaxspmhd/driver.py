@@ -111,15 +111,17 @@ def settle(
     )
 
 
-def _first_non_finite(state: State) -> tuple[str, int]:
+def _non_finite_fields(state: State) -> list[tuple[str, int, int]]:
+    """(field, first particle, number of particles) for every non-finite field."""
+    found = []
     for field in dataclasses.fields(state):
         value = np.asarray(getattr(state, field.name))
         if value.ndim == 0 or not np.issubdtype(value.dtype, np.floating):
             continue
         bad = ~np.isfinite(value.reshape(value.shape[0], -1)).all(axis=1)
         if bad.any():
-            return field.name, int(np.argmax(bad))
-    return "unknown", -1
+            found.append((field.name, int(np.argmax(bad)), int(bad.sum())))
+    return found
 
 
 class Run:
@@ -331,14 +333,18 @@ class Run:
         """Locate the first non-finite value of the rejected step and stop."""
         t_stop = jnp.asarray(np.inf, dtype=state.time.dtype)
         trial = jax.jit(self._step)(state, self.params, nbr, t_stop).state
-        field, particle = _first_non_finite(trial)
+        found = _non_finite_fields(trial)
         saved = self.write_snapshot(state, name="last_good.hdf5")
-        self.write_run_json(
-            None, f"failed: non-finite {field} at step {int(state.step) + 1}"
-        )
+        step = int(state.step) + 1
+        names = ", ".join(f[0] for f in found) or "unknown"
+        self.write_run_json(None, f"failed: non-finite {names} at step {step}")
         where = f"; last good state kept in {saved}" if saved else ""
+        detail = "; ".join(
+            f"non-finite {name} of particle {i} ({count} particles)"
+            for name, i, count in found
+        )
         raise SimulationError(
-            f"non-finite {field} of particle {particle} at step {int(state.step) + 1} "
+            f"{detail or 'non-finite values'} at step {step} "
             f"(t = {float(state.time):.6g}, dt = {float(state.dt):.3g}){where}"
         )
 

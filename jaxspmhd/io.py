@@ -59,6 +59,7 @@ UNIT_NAMES = (
     "Unit current in cgs (U_I)",
     "Unit temperature in cgs (U_T)",
 )
+CGS_FACTOR = "Conversion factor to CGS (not including cosmological corrections)"
 DEFAULT_UNITS = {
     "mass": 1.0,
     "length": 1.0,
@@ -112,16 +113,16 @@ def write_snapshot(
         counts = np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64)
         header.attrs.update(
             {
-                "Time": float(state.time),
+                "Time": np.array([float(state.time)]),
                 "BoxSize": np.asarray(config.box.size, dtype=np.float64),
                 "NumPart_ThisFile": counts,
                 "NumPart_Total": counts,
                 "NumPart_Total_HighWord": np.zeros(7, dtype=np.uint64),
                 "MassTable": np.zeros(7),
-                "Redshift": 0.0,
-                "Scale-factor": 1.0,
-                "Dimension": 3,
-                "NumFilesPerSnapshot": 1,
+                "Redshift": np.array([0.0]),
+                "Scale-factor": np.array([1.0]),
+                "Dimension": np.array([3], dtype=np.int32),
+                "NumFilesPerSnapshot": np.array([1], dtype=np.int32),
                 "BoxLower": np.asarray(config.box.lower, dtype=np.float64),
                 "Periodic": np.asarray(config.box.periodic, dtype=np.int8),
                 "Step": int(state.step),
@@ -132,7 +133,7 @@ def write_snapshot(
         for group in ("Units", "InternalCodeUnits"):
             g = f.create_group(group)
             for name, value in zip(UNIT_NAMES, unit_values, strict=True):
-                g.attrs[name] = float(value)
+                g.attrs[name] = np.array([float(value)])
         constants = f.create_group("PhysicalConstants/InternalUnits")
         constants.attrs["vacuum_permeability"] = 1.0
         hydro = f.create_group("HydroScheme")
@@ -160,12 +161,11 @@ def write_snapshot(
             dset = part.create_dataset(name, data=data)
             exps = UNIT_EXPONENTS.get(name, (0, 0, 0, 0, 0))
             for sym, e in zip(("U_M", "U_L", "U_t", "U_I", "U_T"), exps, strict=True):
-                dset.attrs[f"{sym} exponent"] = float(e)
-            dset.attrs["a-scale exponent"] = 0.0
-            dset.attrs["h-scale exponent"] = 0.0
-            dset.attrs[
-                "Conversion factor to CGS (not including cosmological corrections)"
-            ] = float(np.prod([u**e for u, e in zip(unit_values, exps, strict=True)]))
+                dset.attrs[f"{sym} exponent"] = np.array([float(e)])
+            dset.attrs["a-scale exponent"] = np.array([0.0])
+            dset.attrs["h-scale exponent"] = np.array([0.0])
+            factor = float(np.prod([u**e for u, e in zip(unit_values, exps, strict=True)]))
+            dset.attrs[CGS_FACTOR] = np.array([factor])
     return path
 
 
@@ -191,7 +191,7 @@ def read_snapshot(path) -> tuple[State, dict[str, Any]]:
         values[key] = jnp.asarray(arr.astype(np.int32) if key == "particle_id" else arr)
     state = State(
         **values,
-        time=jnp.asarray(header["Time"], dtype=dtype),
+        time=jnp.asarray(np.ravel(header["Time"])[0], dtype=dtype),
         step=jnp.asarray(int(header["Step"]), dtype=jnp.int32),
         dt=jnp.asarray(header["NextTimestep"], dtype=dtype),
     )

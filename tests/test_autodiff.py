@@ -16,12 +16,14 @@ N_STEPS = 20
 @pytest.fixture(scope="module")
 def wave_problem():
     # A finite-amplitude sound wave steepening: viscosity acts on approaching pairs.
-    setup = build_setup("sound-wave", n=8, amplitude=0.05, alpha=0.5, alpha_u=0.5,
-                        dtype="float64")
+    setup = build_setup(
+        "sound-wave", n=8, amplitude=0.05, alpha=0.5, alpha_u=0.5, dtype="float64"
+    )
     config = setup.config.replace(conductivity=True)
     state = setup.state
-    nbr = build_neighbour_list(state.position, state.smoothing_length, config.box,
-                               config.kernel.support, skin=0.5)
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, skin=0.5
+    )
     step = make_step(config)
 
     @jax.jit

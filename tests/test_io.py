@@ -1,0 +1,163 @@
+"""Snapshots, run directories and restarts."""
+
+import csv
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from jaxspmhd import io
+from jaxspmhd.cli import main
+from jaxspmhd.driver import Run
+from jaxspmhd.problems import build_setup
+
+
+@pytest.fixture(scope="module")
+def wave_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "wave"
+    code = main(
+        [
+            "run",
+            "sound-wave",
+            "--n",
+            "8",
+            "--t-end",
+            "0.12",
+            "--dtype",
+            "float64",
+            "--set",
+            "n_outputs=3",
+            "--set",
+            "amplitude=0.01",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-plot",
+        ]
+    )
+    assert code == 0
+    return out
+
+
+def test_run_directory_contract(wave_run):
+    snaps = io.list_snapshots(wave_run)
+    assert [p.name for p in snaps] == [io.snapshot_name(i) for i in range(4)]
+    with open(wave_run / "diagnostics.csv") as f:
+        rows = list(csv.DictReader(f))
+    required = [
+        "t",
+        "step",
+        "dt",
+        "E_kin",
+        "E_therm",
+        "E_mag",
+        "E_tot",
+        "mean_B",
+        "divB_err_mean",
+        "divB_err_max",
+    ]
+    assert set(required) <= set(rows[0])
+    assert float(rows[-1]["t"]) == pytest.approx(0.12)
+    meta = json.loads((wave_run / "run.json").read_text())
+    assert meta["status"] == "finished" and meta["version"]
+    assert meta["timing"]["steps"] > 0 and meta["timing"]["particle_updates_per_second"] > 0
+    assert meta["parameters"]["gamma"] == pytest.approx(5 / 3)
+    # Last snapshot at t_end; no temporary files left behind.
+    with h5py.File(snaps[-1]) as f:
+        assert float(f["Header"].attrs["Time"][0]) == pytest.approx(0.12)
+        assert f["HydroScheme"].attrs["Scheme"] == "hydro"
+        assert "MagneticFluxDensities" not in f["PartType0"]
+    assert not list(wave_run.glob(".*tmp"))
+
+
+def test_snapshot_round_trips_every_field(wave_run, tmp_path):
+    state, meta = io.read_snapshot(io.list_snapshots(wave_run)[-1])
+    setup = build_setup("sound-wave", n=8, dtype="float64")
+    path = io.write_snapshot(
+        tmp_path / "copy.hdf5",
+        state,
+        setup.config,
+        scheme="hydro",
+        pressure=np.ones(state.n_particles),
+        parameters={"a": 1},
+    )
+    again, _ = io.read_snapshot(path)
+    for field in state.__dataclass_fields__:
+        a, b = np.asarray(getattr(state, field)), np.asarray(getattr(again, field))
+        assert a.dtype == b.dtype, field
+        np.testing.assert_array_equal(a, b, err_msg=field)
+
+
+def test_swiftsimio_reads_snapshot_with_units(wave_run):
+    swiftsimio = pytest.importorskip("swiftsimio")
+    import unyt
+
+    path = io.list_snapshots(wave_run)[-1]
+    data = swiftsimio.load(str(path))
+    state, _ = io.read_snapshot(path)
+    np.testing.assert_allclose(np.asarray(data.gas.coordinates), np.asarray(state.position))
+    np.testing.assert_allclose(np.asarray(data.gas.densities), np.asarray(state.density))
+    assert data.gas.coordinates.units == unyt.cm
+    assert data.gas.velocities.units == unyt.cm / unyt.s
+    assert data.gas.densities.units == unyt.g / unyt.cm**3
+    assert data.gas.internal_energies.units == (unyt.cm / unyt.s) ** 2
+    assert float(data.metadata.time) == pytest.approx(0.12)
+
+
+def test_restart_reproduces_uninterrupted_run(wave_run, tmp_path):
+    out = tmp_path / "restarted"
+    code = main(
+        [
+            "run",
+            "--restart",
+            str(wave_run / io.snapshot_name(1)),
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-plot",
+        ]
+    )
+    assert code == 0
+    full, _ = io.read_snapshot(wave_run / io.snapshot_name(3))
+    again, _ = io.read_snapshot(out / io.snapshot_name(3))
+    assert int(full.step) == int(again.step)
+    assert float(full.time) == float(again.time)
+    for field in ("position", "velocity", "internal_energy", "density", "smoothing_length"):
+        a, b = np.asarray(getattr(full, field)), np.asarray(getattr(again, field))
+        scale = np.max(np.abs(a))
+        assert np.max(np.abs(a - b)) <= 1e-12 * scale, f"{field} differs after restart"
+
+
+def test_snapshot_written_atomically(tmp_path, monkeypatch):
+    setup = build_setup("sound-wave", n=8, dtype="float64")
+    target = tmp_path / "snap.hdf5"
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(io.h5py, "File", broken)
+    with pytest.raises(OSError):
+        io.write_snapshot(
+            target,
+            setup.state,
+            setup.config,
+            scheme="hydro",
+            pressure=np.ones(setup.state.n_particles),
+            parameters={},
+        )
+    assert not target.exists() and not list(tmp_path.iterdir())
+
+
+def test_nan_stops_run_and_keeps_last_good_state(tmp_path):
+    setup = build_setup("sound-wave", n=8, dtype="float64", t_end=0.1, n_outputs=1)
+    # A NaN rate poisons the first half kick of particle 5.
+    run = Run(setup, tmp_path, problem="sound-wave", progress=False)
+    from jaxspmhd.driver import SimulationError
+
+    state = run.steps(0)
+    bad = state.replace(energy_rate=state.energy_rate.at[5].set(np.nan))
+    with pytest.raises(SimulationError, match=r"non-finite internal_energy of particle 5"):
+        run.execute(bad)
+    assert (tmp_path / "last_good.hdf5").exists()
+    assert json.loads((tmp_path / "run.json").read_text())["status"].startswith("failed")
