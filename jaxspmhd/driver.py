@@ -39,31 +39,39 @@ class SimulationError(RuntimeError):
 
 
 class NeighbourManager:
-    """Builds neighbour lists with a stable capacity (one compiled step), regrowing the
-    capacity on overflow and the skin when a single step outruns it."""
+    """Builds neighbour lists with stable shapes (one compiled step): the row capacity
+    is fixed at the first build, the flat overflow list regrows when it overflows, and
+    the skin widens when a single step outruns it."""
 
-    def __init__(self, config: Config, capacity: int | None = None):
+    def __init__(
+        self, config: Config, capacity: int | None = None, extra_capacity: int | None = None
+    ):
         self.config = config
         self.capacity = capacity
+        self.extra_capacity = extra_capacity
         self.skin = config.skin
         self.builds = 0
         self.build_seconds = 0.0
 
     def build(self, state: State) -> NeighbourList:
         t0 = wallclock.perf_counter()
-        support = self.config.kernel.support
         while True:
             nbr = build_neighbour_list(
                 state.position,
                 state.smoothing_length,
                 self.config.box,
-                support,
+                self.config.kernel.support,
                 self.skin,
                 self.capacity,
+                self.extra_capacity,
             )
-            if self.capacity is None or nbr.overflowed:
-                self.capacity = grown_capacity(int(nbr.required_capacity))
-                continue
+            self.capacity = nbr.capacity
+            if nbr.overflowed or self.extra_capacity is None:
+                self.extra_capacity = max(
+                    nbr.extra_capacity, grown_capacity(int(nbr.extra_pairs), 1024)
+                )
+                if nbr.overflowed:
+                    continue
             break
         self.builds += 1
         self.build_seconds += wallclock.perf_counter() - t0

@@ -60,7 +60,7 @@ def compute_rates(
         config.kernel,
         state.mass,
         state.smoothing_length,
-        nbr.indices,
+        nbr,
         config.box,
         state.position,
         h_fact=config.h_fact,
@@ -78,7 +78,7 @@ def compute_rates(
         dens.omega,
         state.internal_energy,
         viscosity_alpha(config, params, state),
-        nbr.indices,
+        nbr,
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)

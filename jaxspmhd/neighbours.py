@@ -32,29 +32,40 @@ from .box import Box
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class NeighbourList:
-    """Padded neighbour matrix and the reference state it was built from.
+    """Neighbour pairs as a padded matrix plus a flat list of the pairs that overflow it.
 
     indices: (N, K) int32, neighbour ids, padded with N.
+    extra_rows, extra_cols: (E,) int32, further pairs (a, b) of rows holding more than K
+      neighbours (near a density jump, gather-scatter rows are several times longer than
+      typical ones); padded with row N, which the sums drop.
     reference_position: (N, 3) positions at build.
     reference_smoothing_length: (N,) h at build.
     skin_length: (N,) absolute skin, support * h_build * skin.
-    required_capacity: () int32, the largest neighbour count found at build (an array,
-      so lists of equal capacity share one compiled step).
+    required_capacity: () int32, the largest neighbour count found at build.
+    extra_pairs: () int32, pairs beyond K found at build; the list is usable only when
+      ``extra_pairs <= E`` (arrays, so lists of equal shapes share one compiled step).
     """
 
     indices: jax.Array
+    extra_rows: jax.Array
+    extra_cols: jax.Array
     reference_position: jax.Array
     reference_smoothing_length: jax.Array
     skin_length: jax.Array
     required_capacity: jax.Array
+    extra_pairs: jax.Array
 
     @property
     def capacity(self) -> int:
         return self.indices.shape[1]
 
     @property
+    def extra_capacity(self) -> int:
+        return self.extra_rows.shape[0]
+
+    @property
     def overflowed(self) -> bool:
-        return int(self.required_capacity) > self.capacity
+        return int(self.extra_pairs) > self.extra_capacity
 
 
 def _tree_coordinates(x: np.ndarray, box: Box, rmax: float):
@@ -82,9 +93,10 @@ def _tree_coordinates(x: np.ndarray, box: Box, rmax: float):
 def _gather_matrix(tree, coords, radius, n_groups: int = 8):
     """Gather neighbours and their scatter partners.
 
-    Returns the padded (N, k) matrix of b with |r_ab| < radius_a, b != a (padded with N),
-    and the directed pairs (b, a) with radius_b <= |r_ab| < radius_a that the gather
-    rows of b miss. Queries run in groups of similar radius with a scalar bound.
+    Returns the padded (N, k) matrix of b with |r_ab| < radius_a, b != a (padded with N,
+    rows sorted by id so the valid entries come first), and the directed pairs (b, a)
+    with radius_b <= |r_ab| < radius_a that the gather rows of b miss. Queries run in
+    groups of similar radius with a scalar bound; a counting pass sizes each query.
     """
     n = len(radius)
     radius_of = np.append(radius, np.inf)  # sentinel id n never counts as a partner
@@ -93,15 +105,10 @@ def _gather_matrix(tree, coords, radius, n_groups: int = 8):
     results, extra_rows, extra_cols = [], [], []
     for group in groups:
         bound = float(radius[group].max())
-        expected = 4.0 / 3.0 * math.pi * bound**3 * n / np.prod(tree.boxsize) + 8
-        k = int(min(n, max(16, 1.3 * expected)))
-        while True:
-            dist, idx = tree.query(
-                coords[group], k=k, distance_upper_bound=bound, workers=-1
-            )
-            if k >= n or not np.isfinite(dist[:, -1]).any():
-                break
-            k = min(n, 2 * k)
+        counts = tree.query_ball_point(coords[group], bound, workers=-1, return_length=True)
+        k = int(min(n, counts.max() + 1))
+        dist, idx = tree.query(coords[group], k=k, distance_upper_bound=bound, workers=-1)
+        dist, idx = dist.reshape(len(group), k), idx.reshape(len(group), k)
         outside = (dist >= radius[group][:, None]) | (idx == group[:, None])
         idx = np.where(outside, n, idx).astype(np.int32)
         scatter = (idx < n) & (dist >= radius_of[idx])
@@ -109,7 +116,9 @@ def _gather_matrix(tree, coords, radius, n_groups: int = 8):
             r_idx, c_idx = np.nonzero(scatter)
             extra_rows.append(idx[r_idx, c_idx])
             extra_cols.append(group[r_idx].astype(np.int32))
-        results.append((group, idx))
+        idx.sort(axis=1)
+        width = max(1, int((idx < n).sum(axis=1).max()))
+        results.append((group, idx[:, :width]))
     width = max(idx.shape[1] for _, idx in results)
     matrix = np.full((n, width), n, dtype=np.int32)
     for group, idx in results:
@@ -127,6 +136,7 @@ def build_neighbour_list(
     support: float,
     skin: float = 0.2,
     capacity: int | None = None,
+    extra_capacity: int | None = None,
 ) -> NeighbourList:
     """Build the padded neighbour matrix on the host.
 
@@ -136,9 +146,11 @@ def build_neighbour_list(
       box: the domain (periodic axes use the minimum image).
       support: kernel support in units of h.
       skin: relative skin; listed radius is support * h * (1 + skin).
-      capacity: K; defaults to the needed count rounded up to a multiple of 8. If the
-        needed count exceeds it, the returned list has ``overflowed`` True (its rows are
-        truncated and must not be used); build again with a larger capacity.
+      capacity: K, the row length of the padded matrix; default from the distribution
+        of neighbour counts (:func:`row_capacity`).
+      extra_capacity: E, the length of the flat list of pairs beyond K; default the
+        number found plus headroom. If more pairs than E spill over, the list has
+        ``overflowed`` True and must not be used: build again with a larger E.
     """
     x = np.asarray(position, dtype=np.float64)
     h = np.asarray(smoothing_length, dtype=np.float64)
@@ -146,42 +158,72 @@ def build_neighbour_list(
     radius = support * h * (1.0 + skin)
     coords, boxsize = _tree_coordinates(x, box, float(radius.max()))
     tree = cKDTree(coords, boxsize=boxsize)
-    matrix, rows, cols = _gather_matrix(tree, coords, radius)
-    counts = (matrix < n).sum(axis=1)
-    if len(rows):
-        order = np.argsort(rows, kind="stable")
-        rows, cols = rows[order], cols[order]
-        extra_counts = np.bincount(rows, minlength=n)
-        first = np.concatenate([[0], np.cumsum(extra_counts)[:-1]])
-        # Extras go past the gather columns; the row sort below compacts them.
-        column = matrix.shape[1] + np.arange(len(rows)) - first[rows]
-        total = counts + extra_counts
-        grown = np.full((n, int(column.max()) + 1), n, dtype=np.int32)
-        grown[:, : matrix.shape[1]] = matrix
-        grown[rows, column] = cols
-        matrix, counts = grown, total
-    matrix.sort(axis=1)  # ascending ids: compact rows, better gather locality
+    gather, rows, cols = _gather_matrix(tree, coords, radius)
+    gather_counts = (gather < n).sum(axis=1)
+    # Scatter partners (rows, cols), grouped by row, ranked after the gather entries.
+    order = np.argsort(rows, kind="stable")
+    rows, cols = rows[order], cols[order]
+    scatter_counts = np.bincount(rows, minlength=n)
+    first = np.concatenate([[0], np.cumsum(scatter_counts)[:-1]]).astype(np.int64)
+    slot = gather_counts[rows] + np.arange(len(rows)) - first[rows]
+    counts = gather_counts + scatter_counts
     required = int(counts.max()) if n else 0
     if capacity is None:
-        capacity = max(8, int(math.ceil(required / 8) * 8))
-    if matrix.shape[1] < capacity:
-        matrix = np.pad(
-            matrix, ((0, 0), (0, capacity - matrix.shape[1])), constant_values=n
-        )
-    matrix = np.ascontiguousarray(matrix[:, :capacity])
+        capacity = row_capacity(counts)
+    matrix = np.full((n, capacity), n, dtype=np.int32)
+    width = min(capacity, gather.shape[1])
+    matrix[:, :width] = gather[:, :width]
+    fits = slot < capacity
+    matrix[rows[fits], slot[fits]] = cols[fits]
+    matrix.sort(axis=1)  # ascending ids: better gather locality, padding last
+    # Everything beyond K spills into the flat list.
+    g_rows, g_slot = np.nonzero(gather[:, width:] < n)
+    extra_a = np.concatenate([g_rows, rows[~fits]]).astype(np.int32)
+    extra_b = np.concatenate([gather[g_rows, width + g_slot], cols[~fits]]).astype(np.int32)
+    n_extra = len(extra_a)
+    if extra_capacity is None:
+        extra_capacity = grown_capacity(n_extra, multiple=1024) if n_extra else 0
+    keep = min(n_extra, extra_capacity)
+    order = np.argsort(extra_a[:keep], kind="stable")
+    extra_rows = np.full(extra_capacity, n, dtype=np.int32)
+    extra_cols = np.full(extra_capacity, n, dtype=np.int32)
+    extra_rows[:keep] = extra_a[:keep][order]
+    extra_cols[:keep] = extra_b[:keep][order]
     dtype = jnp.asarray(position).dtype
     return NeighbourList(
         indices=jnp.asarray(matrix),
+        extra_rows=jnp.asarray(extra_rows),
+        extra_cols=jnp.asarray(extra_cols),
         reference_position=jnp.asarray(position, dtype=dtype),
         reference_smoothing_length=jnp.asarray(smoothing_length, dtype=dtype),
         skin_length=jnp.asarray(support * h * skin, dtype=dtype),
         required_capacity=jnp.asarray(required, dtype=jnp.int32),
+        extra_pairs=jnp.asarray(n_extra, dtype=jnp.int32),
     )
 
 
-def grown_capacity(required: int) -> int:
-    """Capacity to regrow to after an overflow: 25% headroom, a multiple of 8."""
-    return int(math.ceil(1.25 * required / 8) * 8)
+def row_capacity(counts: np.ndarray, spill_cost: float = 3.0) -> int:
+    """Row length K for the padded matrix minimising N K + spill_cost * (pairs beyond K).
+
+    A padded slot costs one pair evaluation whether used or not; a spilled pair costs
+    about ``spill_cost`` (its own gather and a segment sum). K is a multiple of 8 with
+    10% headroom, so small changes of the counts do not change the shape."""
+    if len(counts) == 0:
+        return 8
+    top = int(counts.max())
+    candidates = np.arange(8, top + 8, 8)
+    sorted_counts = np.sort(counts)
+    tail = np.concatenate([np.cumsum(sorted_counts[::-1])[::-1], [0]])
+    first_above = np.searchsorted(sorted_counts, candidates, side="right")
+    spilled = tail[first_above] - candidates * (len(counts) - first_above)
+    cost = len(counts) * candidates + spill_cost * spilled
+    k = 1.1 * float(candidates[int(np.argmin(cost))])
+    return max(8, int(math.ceil(min(k, top) / 8) * 8))
+
+
+def grown_capacity(required: int, multiple: int = 8) -> int:
+    """Capacity to grow to for ``required`` entries: 25% headroom, rounded up."""
+    return int(math.ceil(1.25 * required / multiple) * multiple)
 
 
 def is_valid(nbr: NeighbourList, position, smoothing_length, box: Box, support: float):

@@ -30,8 +30,8 @@ def shock_tube_figure(snap, exact_profiles, title: str):
     t = snap["time"]
     gamma = float(snap["parameters"]["gamma"])
     x = snap["position"][:, 0]
-    sel = (x >= -0.6) & (x <= 0.6)
-    xs = np.linspace(-0.6, 0.6, 1201)
+    sel = (x >= -0.5) & (x <= 0.5)
+    xs = np.linspace(-0.5, 0.5, 1001)
     exact = exact_profiles(xs, t, gamma)
     sph = (
         snap["density"],

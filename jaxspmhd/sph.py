@@ -21,6 +21,7 @@ from jax import lax
 
 from .box import Box
 from .kernels import Kernel
+from .neighbours import NeighbourList
 
 PyTree = Any
 DEFAULT_BATCH_SIZE = 2048
@@ -36,7 +37,7 @@ class Pair(NamedTuple):
 def pair_sum(
     pair_term: Callable[[PyTree, PyTree, Pair], PyTree],
     particles: PyTree,
-    indices: jax.Array,
+    neighbours,
     box: Box,
     position: jax.Array,
     *,
@@ -45,52 +46,93 @@ def pair_sum(
 ) -> PyTree:
     """Sum ``pair_term(a, b, pair)`` over each particle's neighbours.
 
-    With ``with_max``, ``pair_term`` returns ``(sums, maxima)`` and the second pytree is
-    reduced by a maximum over neighbours instead (its terms must be >= 0: padded slots
-    give 0).
-
     Args:
       pair_term: function of the fields of particle a (a pytree of per-particle values),
         the gathered fields of its K neighbours (leading axis K) and their geometry;
         returns a pytree of (K, ...) pair contributions.
       particles: pytree of (N, ...) fields.
-      indices: (N, K) neighbour ids padded with N; padded slots contribute nothing.
+      neighbours: a :class:`NeighbourList` (padded rows plus the flat list of pairs
+        beyond them) or a bare (N, K) id matrix padded with N.
       box: domain (minimum image).
       position: (N, 3) positions.
+      with_max: ``pair_term`` returns ``(sums, maxima)``; the second pytree is reduced
+        by a maximum over neighbours (its terms must be >= 0: padded slots give 0).
     Returns:
-      pytree of (N, ...) sums, the structure of ``pair_term``'s output.
+      pytree of (N, ...) reductions, the structure of ``pair_term``'s output.
     """
+    if isinstance(neighbours, NeighbourList):
+        indices, extra_rows, extra_cols = (
+            neighbours.indices,
+            neighbours.extra_rows,
+            neighbours.extra_cols,
+        )
+    else:
+        indices, extra_rows, extra_cols = neighbours, None, None
     n = indices.shape[0]
     tiny = jnp.finfo(position.dtype).tiny ** 0.5
+    tree_map = jax.tree_util.tree_map
 
-    def one_particle(args):
-        a, x_a, row = args
+    def pair_terms(a, x_a, row):
+        """Masked pair terms of particle a with the ids in ``row`` (K,)."""
         valid = row < n
         j = jnp.where(valid, row, 0)  # gathers clamp; masked below anyway
-        b = jax.tree_util.tree_map(lambda f: f[j], particles)
+        b = tree_map(lambda f: f[j], particles)
         dx = box.minimum_image(x_a[None, :] - position[j])
         r2 = jnp.where(valid, jnp.sum(dx * dx, axis=-1), 1.0)
         r = jnp.sqrt(jnp.maximum(r2, tiny))
         terms = pair_term(a, b, Pair(dx, r))
 
-        def masked_sum(t):
-            mask = valid.reshape(valid.shape + (1,) * (t.ndim - 1))
-            return jnp.sum(jnp.where(mask, t, 0.0), axis=0)
+        def mask(t):
+            return jnp.where(valid.reshape(valid.shape + (1,) * (t.ndim - 1)), t, 0.0)
 
-        def masked_max(t):
-            mask = valid.reshape(valid.shape + (1,) * (t.ndim - 1))
-            return jnp.max(jnp.where(mask, t, 0.0), axis=0)
+        return tree_map(mask, terms)
 
+    def reduce(terms, op):
         if with_max:
             sums, maxima = terms
-            return (
-                jax.tree_util.tree_map(masked_sum, sums),
-                jax.tree_util.tree_map(masked_max, maxima),
-            )
-        return jax.tree_util.tree_map(masked_sum, terms)
+            return tree_map(op[0], sums), tree_map(op[1], maxima)
+        return tree_map(op[0], terms)
+
+    def one_particle(args):
+        a, x_a, row = args
+        return reduce(
+            pair_terms(a, x_a, row),
+            (lambda t: jnp.sum(t, axis=0), lambda t: jnp.max(t, axis=0)),
+        )
 
     size = min(batch_size, n)
-    return lax.map(one_particle, (particles, position, indices), batch_size=size)
+    total = lax.map(one_particle, (particles, position, indices), batch_size=size)
+    if extra_rows is None or extra_rows.shape[0] == 0:
+        return total
+
+    # Pairs beyond the padded rows: each is a row of length one, reduced onto its
+    # particle with segment sums (rows padded with id n are dropped).
+    safe_rows = jnp.where(extra_rows < n, extra_rows, 0)
+
+    def one_pair(args):
+        a, x_a, col = args
+        return pair_terms(a, x_a, col[None])
+
+    a_fields = tree_map(lambda f: f[safe_rows], particles)
+    extra = lax.map(
+        one_pair,
+        (a_fields, position[safe_rows], extra_cols),
+        batch_size=min(batch_size, extra_rows.shape[0]),
+    )
+
+    def seg_sum(t):
+        return jax.ops.segment_sum(t[:, 0], extra_rows, num_segments=n)
+
+    def seg_max(t):
+        return jnp.maximum(0.0, jax.ops.segment_max(t[:, 0], extra_rows, num_segments=n))
+
+    spilled = reduce(extra, (seg_sum, seg_max))
+    if with_max:
+        return (
+            tree_map(jnp.add, total[0], spilled[0]),
+            tree_map(jnp.maximum, total[1], spilled[1]),
+        )
+    return tree_map(jnp.add, total, spilled)
 
 
 class Density(NamedTuple):

@@ -14,7 +14,14 @@ def listed_pairs(nbr):
     m = np.asarray(nbr.indices)
     n = m.shape[0]
     rows, cols = np.nonzero(m < n)
-    return {(int(a), int(m[a, c])) for a, c in zip(rows, cols, strict=True)}
+    pairs = {(int(a), int(m[a, c])) for a, c in zip(rows, cols, strict=True)}
+    extra = [
+        (int(a), int(b))
+        for a, b in zip(np.asarray(nbr.extra_rows), np.asarray(nbr.extra_cols), strict=True)
+        if a < n
+    ]
+    assert not pairs & set(extra), "a pair listed twice"
+    return pairs | set(extra)
 
 
 def uniform(rng, n=1500):
@@ -65,21 +72,94 @@ def test_rows_are_sorted_and_padded_with_sentinel():
     assert m.max() == len(x)  # sentinel present in padded slots
 
 
-def test_overflow_detected_and_regrown():
-    x, h = uniform(np.random.default_rng(4), 800)
+def test_long_rows_spill_into_flat_list_and_regrow():
+    x, h = clustered(np.random.default_rng(4), 800)
+    box = Box()
+    expected = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
+    # Short rows: most pairs spill over; too small a flat list is an overflow.
     small = build_neighbour_list(
-        jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN, capacity=8
+        jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN, capacity=8, extra_capacity=16
     )
-    assert small.overflowed and int(small.required_capacity) > 8
-    manager = NeighbourManager(Config(skin=SKIN), capacity=8)
+    assert small.overflowed and int(small.extra_pairs) > 16
+    fitted = build_neighbour_list(
+        jnp.asarray(x),
+        jnp.asarray(h),
+        box,
+        SUPPORT,
+        SKIN,
+        capacity=8,
+        extra_capacity=int(small.extra_pairs),
+    )
+    assert not fitted.overflowed and listed_pairs(fitted) == expected
+    # The manager regrows the flat list and keeps the row capacity.
     from jaxspmhd.problems.base import make_state
 
+    manager = NeighbourManager(Config(skin=SKIN), capacity=8, extra_capacity=16)
     state = make_state(
         x, np.zeros_like(x), np.ones(len(x)), np.ones(len(x)), h, dtype="float64"
     )
     nbr = manager.build(state)
-    assert not nbr.overflowed and manager.capacity >= int(nbr.required_capacity)
-    assert listed_pairs(nbr) == brute_force_pairs(x, h, Box(), SUPPORT * (1 + SKIN))
+    assert not nbr.overflowed and nbr.capacity == 8
+    assert manager.extra_capacity >= int(nbr.extra_pairs)
+    assert listed_pairs(nbr) == expected
+
+
+def brute_count(x, h, box):
+    pairs = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
+    return np.bincount([a for a, _ in pairs], minlength=len(x))
+
+
+def test_sums_identical_with_and_without_spill():
+    from jaxspmhd import sph
+    from jaxspmhd.kernels import CubicSpline
+
+    x, h = clustered(np.random.default_rng(6), 600)
+    box, kernel = Box(), CubicSpline()
+    full = build_neighbour_list(
+        jnp.asarray(x),
+        jnp.asarray(h),
+        box,
+        SUPPORT,
+        SKIN,
+        capacity=int(np.max(np.asarray(brute_count(x, h, box)))) + 8,
+    )
+    spilled = build_neighbour_list(
+        jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN, capacity=16
+    )
+    assert int(spilled.extra_pairs) > 0 and int(full.extra_pairs) == 0
+    m = jnp.ones(len(x))
+    for nbr_a, nbr_b in [(full, spilled)]:
+        da = sph.solve_density(
+            kernel, m, jnp.asarray(h), nbr_a, box, jnp.asarray(x), h_fact=1.2
+        )
+        db = sph.solve_density(
+            kernel, m, jnp.asarray(h), nbr_b, box, jnp.asarray(x), h_fact=1.2
+        )
+        np.testing.assert_allclose(da.density, db.density, rtol=1e-12)
+        np.testing.assert_allclose(da.omega, db.omega, rtol=1e-12)
+        # Sums and maxima of the force loop agree too.
+        from jaxspmhd.hydro import hydro_rates
+        from jaxspmhd.state import Params
+
+        v = jnp.asarray(np.random.default_rng(0).normal(size=x.shape))
+        u = jnp.ones(len(x))
+        args = (
+            Config(),
+            Params().astype("float64"),
+            jnp.asarray(x),
+            v,
+            m,
+            da.smoothing_length,
+            da.density,
+            da.omega,
+            u,
+            u,
+        )
+        ra, rb = hydro_rates(*args, nbr_a), hydro_rates(*args, nbr_b)
+        for name in ("acceleration", "energy_rate", "signal_speed"):
+            np.testing.assert_allclose(
+                getattr(ra, name), getattr(rb, name), rtol=1e-10, atol=1e-12, err_msg=name
+            )
 
 
 def test_validity_tracks_displacement_and_h_growth():

@@ -27,8 +27,14 @@ LEFT = (1.0, 0.0, 1.0)
 RIGHT = (0.125, 0.0, 0.1)
 
 DEFAULTS = {
-    "n": 64,  # particles per unit length in the dense (left) state
-    "width": 12,  # cross-section in dense lattice spacings (even)
+    "n": 48,  # particles per unit length in the dense (left) state
+    "width": 16,  # cross-section in dense lattice spacings (even)
+    # A cubic lattice stretched 2:1 by the rarefaction leaves the cubic spline (h_fact
+    # 1.2) with a resolution-independent plateau error (L1 0.0166 -> 0.0155 from n = 32
+    # to 64); Wendland C4 with h_fact 1.6 (137 neighbours, no pairing instability)
+    # converges (0.0170 -> 0.0117).
+    "kernel": "wendland-c4",
+    "h_fact": 1.6,
     "t_end": 0.2,
     "gamma": 5.0 / 3.0,
     "alpha": 1.0,

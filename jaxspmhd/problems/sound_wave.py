@@ -28,6 +28,9 @@ DEFAULTS = {
     "alpha": 0.0,
     "alpha_u": 0.0,
     "pressure": 1.0,
+    # The cubic spline on a cubic lattice carries sound 1.2% too fast at any resolution
+    # (n = 16 and 24 alike); the M6 quintic is within 0.05%.
+    "kernel": "quintic",
 }
 
 
