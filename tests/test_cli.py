@@ -34,8 +34,10 @@ def test_run_and_plot(tmp_path, capsys):
     # The default precision is float32 end to end (x64 mode is on in the tests, so any
     # silent promotion would show up here).
     state, _ = io.read_snapshot(io.list_snapshots(out)[-1])
-    assert all(getattr(state, f).dtype == "float32" for f in
-               ("position", "velocity", "density", "internal_energy", "acceleration"))
+    assert all(
+        getattr(state, f).dtype == "float32"
+        for f in ("position", "velocity", "density", "internal_energy", "acceleration")
+    )
     assert (out / "sod.png").stat().st_size > 10_000
     assert (out / "diagnostics.png").exists()
     (out / "sod.png").unlink()

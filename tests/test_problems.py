@@ -16,8 +16,9 @@ def test_exact_riemann_solver_matches_toro():
     p_star, u_star = star_state((1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
     assert p_star == pytest.approx(0.30313, abs=1e-5)
     assert u_star == pytest.approx(0.92745, abs=1e-5)
-    rho, u, p = exact_riemann(np.array([-0.5, 0.05, 0.3, 0.5]), 0.2,
-                              (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
+    rho, u, p = exact_riemann(
+        np.array([-0.5, 0.05, 0.3, 0.5]), 0.2, (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4
+    )
     np.testing.assert_allclose(rho, [1.0, 0.42632, 0.26557, 0.125], atol=1e-5)
     # Conservation across the star region: mass flux through the fan is consistent.
     assert p[1] == pytest.approx(p_star) and u[2] == pytest.approx(u_star)
