@@ -90,6 +90,34 @@ def _tree_coordinates(x: np.ndarray, box: Box, rmax: float):
     return coords, boxsize
 
 
+def _query_all(tree, points, bound, rng, sample: int = 1024):
+    """All tree points within ``bound`` of each point, as a padded (M, k) query.
+
+    k comes from counting around a random sample; rows that fill all k slots (so may
+    have more) are queried again with a larger k, so the result is always complete."""
+    n = tree.n
+    pick = points[rng.choice(len(points), size=min(sample, len(points)), replace=False)]
+    counts = tree.query_ball_point(pick, bound, workers=-1, return_length=True)
+    k = int(min(n, 1.2 * counts.max() + 8))
+    dist, idx = tree.query(points, k=k, distance_upper_bound=bound, workers=-1)
+    dist, idx = dist.reshape(len(points), k), idx.reshape(len(points), k)
+    full = np.isfinite(dist[:, -1]) if k < n else np.zeros(len(points), bool)
+    if full.any():
+        more_dist, more_idx = _query_all(tree, points[full], bound, rng, sample)
+        width = more_dist.shape[1]
+        dist, idx = _pad_columns(dist, idx, width, n)
+        dist[full], idx[full] = more_dist, more_idx
+    return dist, idx
+
+
+def _pad_columns(dist, idx, width, n):
+    extra = width - dist.shape[1]
+    return (
+        np.pad(dist, ((0, 0), (0, extra)), constant_values=np.inf),
+        np.pad(idx, ((0, 0), (0, extra)), constant_values=n),
+    )
+
+
 def _gather_matrix(tree, coords, radius, n_groups: int = 8):
     """Gather neighbours and their scatter partners.
 
@@ -102,13 +130,11 @@ def _gather_matrix(tree, coords, radius, n_groups: int = 8):
     radius_of = np.append(radius, np.inf)  # sentinel id n never counts as a partner
     order = np.argsort(radius)
     groups = [g for g in np.array_split(order, min(n_groups, n)) if len(g)]
+    rng = np.random.default_rng(0)
     results, extra_rows, extra_cols = [], [], []
     for group in groups:
         bound = float(radius[group].max())
-        counts = tree.query_ball_point(coords[group], bound, workers=-1, return_length=True)
-        k = int(min(n, counts.max() + 1))
-        dist, idx = tree.query(coords[group], k=k, distance_upper_bound=bound, workers=-1)
-        dist, idx = dist.reshape(len(group), k), idx.reshape(len(group), k)
+        dist, idx = _query_all(tree, coords[group], bound, rng)
         outside = (dist >= radius[group][:, None]) | (idx == group[:, None])
         idx = np.where(outside, n, idx).astype(np.int32)
         scatter = (idx < n) & (dist >= radius_of[idx])
