@@ -14,7 +14,9 @@ import jax.numpy as jnp
 def stress_tensor(b):
     """M^ij = B^i B^j - |B|^2 delta^ij / 2 (paper Eq. 8 with mu0 = 1), shape (..., 3, 3)."""
     outer = b[..., :, None] * b[..., None, :]
-    return outer - 0.5 * jnp.sum(b * b, axis=-1)[..., None, None] * jnp.eye(3, dtype=b.dtype)
+    return outer - 0.5 * jnp.sum(b * b, axis=-1)[..., None, None] * jnp.eye(
+        3, dtype=b.dtype
+    )
 
 
 def lorentz_pair_force(b_a, b_b, coeff_a, coeff_b, grad_a, grad_b, divb_correction=1.0):
@@ -30,10 +32,12 @@ def lorentz_pair_force(b_a, b_b, coeff_a, coeff_b, grad_a, grad_b, divb_correcti
     """
     m_a = stress_tensor(b_a)
     m_b = stress_tensor(b_b)
-    force = coeff_a[:, None] * jnp.einsum("ij,kj->ki", m_a, grad_a) + coeff_b[:, None] * \
-        jnp.einsum("kij,kj->ki", m_b, grad_b)
+    force = coeff_a[:, None] * jnp.einsum("ij,kj->ki", m_a, grad_a) + coeff_b[
+        :, None
+    ] * jnp.einsum("kij,kj->ki", m_b, grad_b)
     div_terms = coeff_a * jnp.sum(b_a[None, :] * grad_a, axis=-1) + coeff_b * jnp.sum(
-        b_b * grad_b, axis=-1)
+        b_b * grad_b, axis=-1
+    )
     return force - divb_correction * div_terms[:, None] * b_a[None, :]
 
 
@@ -51,5 +55,6 @@ def magnetic_energy(mass, density, magnetic_field):
 def divergence_error(smoothing_length, divergence, magnetic_field):
     """h |div B| / |B| per particle (0 where B = 0)."""
     b = jnp.sqrt(jnp.sum(magnetic_field**2, axis=-1))
-    return jnp.where(b > 0, smoothing_length * jnp.abs(divergence) / jnp.where(b > 0, b, 1.0),
-                     0.0)
+    return jnp.where(
+        b > 0, smoothing_length * jnp.abs(divergence) / jnp.where(b > 0, b, 1.0), 0.0
+    )

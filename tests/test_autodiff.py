@@ -48,6 +48,7 @@ def test_grad_wrt_viscosity_matches_finite_differences(wave_problem):
     grad = float(jax.grad(energy)(alpha))
     eps = 1e-5
     fd = float((energy(alpha + eps) - energy(alpha - eps)) / (2 * eps))
+    print(f"dE/dalpha: grad {grad:.10e}, central difference {fd:.10e}")
     assert grad < 0, "more viscosity must remove kinetic energy"
     assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
 
@@ -61,6 +62,7 @@ def test_grad_wrt_conductivity_matches_finite_differences(wave_problem):
     grad = float(jax.grad(energy)(params.alpha_u))
     eps = 1e-5
     fd = float((energy(params.alpha_u + eps) - energy(params.alpha_u - eps)) / (2 * eps))
+    print(f"dE/dalpha_u: grad {grad:.10e}, central difference {fd:.10e}")
     assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
 
 

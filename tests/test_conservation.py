@@ -68,6 +68,7 @@ def test_linear_momentum_conserved_to_round_off(cloud, request):
     d0, d1 = global_diagnostics(start), global_diagnostics(end)
     for axis in "xyz":
         drift = abs(d1[f"p_{axis}"] - d0[f"p_{axis}"]) / momentum_scale(start)
+        print(f"{cloud}: p_{axis} change {drift:.1e} of sum m|v|")
         assert drift < 1e-13, f"p_{axis} drift {drift:.2e} of sum m|v|"
 
 
@@ -78,6 +79,7 @@ def test_angular_momentum_conserved_to_round_off(open_cloud):
     l_scale = float(np.sum(m * np.linalg.norm(x, axis=1) * np.linalg.norm(v, axis=1)))
     for axis in "xyz":
         drift = abs(d1[f"L_{axis}"] - d0[f"L_{axis}"]) / l_scale
+        print(f"L_{axis} change {drift:.1e}")
         assert drift < 1e-13, f"L_{axis} drift {drift:.2e}"
 
 
@@ -86,6 +88,7 @@ def test_total_energy_error_bounded(cloud, request):
     start, end = request.getfixturevalue(cloud)
     e0, e1 = global_diagnostics(start)["E_tot"], global_diagnostics(end)["E_tot"]
     drift = abs(e1 - e0) / e0
+    print(f"{cloud}: relative energy change {drift:.2e} over {N_STEPS} steps")
     # The pair sums conserve energy exactly; what remains is the O(dt^2) error of KDK
     # with a global adaptive step in strongly dissipative flows (README, Validation).
     assert drift < 2e-3, f"{cloud}: relative total energy change {drift:.2e} in 100 steps"
