@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .validation import InputError
 
-SCHEMES = ("hydro",)
+SCHEMES = ("hydro", "vector-potential", "direct-induction")
 
 
 def _parse_sets(pairs: list[str]) -> dict[str, str]:
@@ -52,9 +52,7 @@ def cmd_run(args) -> int:
         setup = build_setup(problem, **options)
         state, _ = io.read_snapshot(snapshot)
         index = int(snapshot.stem.split("_")[-1])
-        run = Run(
-            setup, run_dir, problem=problem, scheme=meta["scheme"], progress=not args.quiet
-        )
+        run = Run(setup, run_dir, problem=problem, progress=not args.quiet)
         result = run.execute(state, first_output=index)
     else:
         if args.problem is None:
@@ -67,13 +65,13 @@ def cmd_run(args) -> int:
             overrides["t_end"] = args.t_end
         if args.dtype is not None:
             overrides["dtype"] = args.dtype
+        overrides["scheme"] = args.scheme
         setup = build_setup(args.problem, **overrides)
         run_dir = Path(args.out) if args.out else Path("runs") / args.problem
         run = Run(
             setup,
             run_dir,
             problem=args.problem,
-            scheme=args.scheme,
             progress=not args.quiet,
         )
         result = run.execute()

@@ -9,7 +9,8 @@ from .state import State
 
 
 def global_diagnostics(state: State) -> dict[str, float]:
-    """E_kin = sum m v^2/2, E_therm = sum m u, momenta sum m v and sum m x cross v.
+    """E_kin = sum m v^2/2, E_therm = sum m u, E_mag = sum m B^2/(2 rho), mean |B|
+    (mass weighted), h |div B| / |B| (mean and max), momenta sum m v and sum m x cross v.
 
     Computed in float64 on the host, so the sums add no round-off of their own.
     """
@@ -17,6 +18,13 @@ def global_diagnostics(state: State) -> dict[str, float]:
     v = np.asarray(state.velocity, dtype=np.float64)
     x = np.asarray(state.position, dtype=np.float64)
     u = np.asarray(state.internal_energy, dtype=np.float64)
+    rho = np.asarray(state.density, dtype=np.float64)
+    b = np.asarray(state.magnetic_field, dtype=np.float64)
+    b_abs = np.sqrt(np.sum(b * b, axis=1))
+    e_mag = float(np.sum(m * b_abs**2 / (2.0 * rho)))
+    h = np.asarray(state.smoothing_length, dtype=np.float64)
+    div = np.abs(np.asarray(state.magnetic_divergence, dtype=np.float64))
+    err = np.where(b_abs > 0, h * div / np.where(b_abs > 0, b_abs, 1.0), 0.0)
     e_kin = 0.5 * float(np.sum(m * np.sum(v * v, axis=1)))
     e_therm = float(np.sum(m * u))
     p = np.sum(m[:, None] * v, axis=0)
@@ -27,11 +35,11 @@ def global_diagnostics(state: State) -> dict[str, float]:
         "dt": float(state.dt),
         "E_kin": e_kin,
         "E_therm": e_therm,
-        "E_mag": 0.0,
-        "E_tot": e_kin + e_therm,
-        "mean_B": 0.0,
-        "divB_err_mean": 0.0,
-        "divB_err_max": 0.0,
+        "E_mag": e_mag,
+        "E_tot": e_kin + e_therm + e_mag,
+        "mean_B": float(np.sum(m * b_abs) / np.sum(m)),
+        "divB_err_mean": float(np.mean(err)),
+        "divB_err_max": float(np.max(err)),
         "p_x": float(p[0]),
         "p_y": float(p[1]),
         "p_z": float(p[2]),

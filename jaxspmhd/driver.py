@@ -30,6 +30,7 @@ from .integrator import (
 )
 from .neighbours import NeighbourList, build_neighbour_list, grown_capacity, is_valid
 from .problems import Setup
+from .schemes import HYDRO
 from .state import Config, Params, State
 from .validation import check_state
 
@@ -141,7 +142,6 @@ class Run:
         run_dir=None,
         *,
         problem: str = "custom",
-        scheme: str = "hydro",
         chunk_steps: int = 32,
         progress: bool = True,
     ):
@@ -150,16 +150,18 @@ class Run:
         self.params = setup.params
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.problem = problem
-        self.scheme = scheme
         self.chunk_steps = int(chunk_steps)
         self.progress = progress
         self.nbrs = NeighbourManager(self.config)
         config = self.config
-        self._step = make_step(config)
+        scheme_obj = setup.scheme if setup.scheme is not None else HYDRO
+        self.scheme_obj = scheme_obj
+        self.scheme = scheme_obj.name
+        self._step = make_step(config, scheme_obj)
         self._advance = jax.jit(
             lambda s, p, n, t, k: advance(self._step, s, p, n, t, self.chunk_steps, k)
         )
-        self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n))
+        self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme_obj))
 
     # -- output -------------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import eos
+from . import eos, mhd
 from .sph import pair_sum
 from .state import Config, Params
 
@@ -35,6 +35,7 @@ def hydro_rates(
     internal_energy,
     viscosity_alpha,
     indices,
+    magnetic_field=None,
 ) -> HydroRates:
     """Accelerations and du/dt for every particle.
 
@@ -53,6 +54,9 @@ def hydro_rates(
     kernel = config.kernel
     p = eos.pressure(config, params, density, internal_energy)
     c = eos.sound_speed(config, params, density, internal_energy)
+    magnetic = magnetic_field is not None
+    if magnetic:
+        c = mhd.fast_speed(c, magnetic_field, density)
     fields = {
         "v": velocity,
         "m": mass,
@@ -64,6 +68,8 @@ def hydro_rates(
         "u": internal_energy,
         "alpha": viscosity_alpha,
     }
+    if magnetic:
+        fields["B"] = magnetic_field
     beta = params.beta
     use_conductivity = config.conductivity and config.eos == "adiabatic"
 
@@ -83,6 +89,16 @@ def hydro_rates(
         coeff_a = (a["p"] + q_a) / (a["omega"] * a["rho"] ** 2)
         coeff_b = (b["p"] + q_b) / (b["omega"] * b["rho"] ** 2)
         force = -(b["m"] * (coeff_a * dw_a + coeff_b * dw_b))[:, None] * r_hat
+        if magnetic:
+            force = force + mhd.lorentz_pair_force(
+                a["B"],
+                b["B"],
+                b["m"] / (a["omega"] * a["rho"] ** 2),
+                b["m"] / (b["omega"] * b["rho"] ** 2),
+                dw_a[:, None] * r_hat,
+                dw_b[:, None] * r_hat,
+                params.divb_correction,
+            )
         du = b["m"] * coeff_a * vr * dw_a
         if use_conductivity:
             rho_ab = 0.5 * (a["rho"] + b["rho"])

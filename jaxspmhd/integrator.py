@@ -20,6 +20,7 @@ from jax import lax
 from . import neighbours
 from .hydro import hydro_rates, viscosity_switch_rate
 from .neighbours import NeighbourList
+from .schemes import HYDRO
 from .sph import solve_density
 from .state import Config, Params, State
 
@@ -40,6 +41,10 @@ class Rates(NamedTuple):
     energy_rate: jax.Array
     alpha_rate: jax.Array
     signal_speed: jax.Array
+    magnetic_rate: jax.Array
+    cleaning_rate: jax.Array
+    magnetic_field: jax.Array
+    magnetic_divergence: jax.Array
 
 
 def viscosity_alpha(config: Config, params: Params, state: State):
@@ -53,9 +58,15 @@ def viscosity_alpha(config: Config, params: Params, state: State):
 
 
 def compute_rates(
-    config: Config, params: Params, state: State, nbr: NeighbourList, time
+    config: Config,
+    params: Params,
+    state: State,
+    nbr: NeighbourList,
+    time,
+    scheme=HYDRO,
 ) -> Rates:
-    """Density and h (Newton–Raphson), then accelerations, du/dt and d alpha/dt."""
+    """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
+    d alpha/dt and the induction rates."""
     dens = solve_density(
         config.kernel,
         state.mass,
@@ -67,6 +78,7 @@ def compute_rates(
         iterations=config.newton_iterations,
         batch_size=config.batch_size,
     )
+    field = scheme.field(config, params, state, dens, nbr)
     hydro = hydro_rates(
         config,
         params,
@@ -79,6 +91,7 @@ def compute_rates(
         state.internal_energy,
         viscosity_alpha(config, params, state),
         nbr,
+        magnetic_field=field.force_field if scheme.magnetic else None,
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
@@ -94,6 +107,16 @@ def compute_rates(
         )
     else:
         alpha_rate = jnp.zeros_like(state.viscosity_alpha)
+    induction = scheme.rates(
+        config,
+        params,
+        state,
+        dens,
+        nbr,
+        field,
+        hydro.velocity_divergence,
+        hydro.sound_speed,
+    )
     return Rates(
         dens.density,
         dens.smoothing_length,
@@ -102,16 +125,27 @@ def compute_rates(
         du,
         alpha_rate,
         hydro.signal_speed,
+        induction.magnetic_rate,
+        induction.cleaning_rate,
+        field.force_field,
+        field.divergence,
     )
 
 
 def timestep(params: Params, smoothing_length, signal_speed, acceleration):
-    """Global dt = min(C_cour h / v_sig, C_force sqrt(h / |a|)) over particles."""
+    """Global dt = min(C_cour h / v_sig, C_force sqrt(h / |a|), C_cour h^2 / eta) over
+    particles (v_sig holds the fast magnetosonic speed in MHD; the last limit is the
+    explicit diffusion's, active for eta > 0)."""
     dt_courant = params.c_courant * jnp.min(smoothing_length / signal_speed)
     acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
     tiny = jnp.finfo(acc.dtype).tiny
     dt_force = params.c_force * jnp.min(jnp.sqrt(smoothing_length / jnp.maximum(acc, tiny)))
-    return jnp.minimum(dt_courant, dt_force)
+    eta = jnp.maximum(jnp.max(jnp.asarray(params.eta)), 0.0)
+    dt_diffusion = (
+        params.c_courant * jnp.min(smoothing_length) ** 2 / jnp.where(eta > 0, eta, 1.0)
+    )
+    dt = jnp.minimum(dt_courant, dt_force)
+    return jnp.where(eta > 0, jnp.minimum(dt, dt_diffusion), dt)
 
 
 def _with_rates(state: State, rates: Rates, params: Params) -> State:
@@ -123,11 +157,17 @@ def _with_rates(state: State, rates: Rates, params: Params) -> State:
         energy_rate=rates.energy_rate,
         alpha_rate=rates.alpha_rate,
         signal_speed=rates.signal_speed,
+        magnetic_rate=rates.magnetic_rate,
+        cleaning_rate=rates.cleaning_rate,
+        magnetic_field=rates.magnetic_field,
+        magnetic_divergence=rates.magnetic_divergence,
         dt=timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration),
     )
 
 
-def initialise(config: Config, params: Params, state: State, nbr: NeighbourList) -> State:
+def initialise(
+    config: Config, params: Params, state: State, nbr: NeighbourList, scheme=HYDRO
+) -> State:
     """Fill the rates and the first dt of a freshly built state (solves h first).
 
     Imposes the prescribed velocity in kinematic mode.
@@ -136,7 +176,8 @@ def initialise(config: Config, params: Params, state: State, nbr: NeighbourList)
         state = state.replace(
             velocity=config.prescribed_velocity(state.position, state.time, params)
         )
-    return _with_rates(state, compute_rates(config, params, state, nbr, state.time), params)
+    rates = compute_rates(config, params, state, nbr, state.time, scheme)
+    return _with_rates(state, rates, params)
 
 
 class StepResult(NamedTuple):
@@ -147,12 +188,15 @@ class StepResult(NamedTuple):
 
 def make_step(
     config: Config,
+    scheme=HYDRO,
 ) -> Callable[[State, Params, NeighbourList, jax.Array], StepResult]:
-    """Build the pure KDK step for ``config``.
+    """Build the pure KDK step for ``config`` and the magnetic ``scheme``
+    (:mod:`jaxspmhd.schemes`; default pure hydrodynamics).
 
     v^{n+1/2} = v^n + dt/2 a^n;  x^{n+1} = x^n + dt v^{n+1/2};  rates at x^{n+1} with the
-    predicted v* = v^{n+1/2} + dt/2 a^n;  v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the same for u
-    and the viscosity switch. dt is the state's dt clipped so as not to pass ``t_stop``.
+    predicted v* = v^{n+1/2} + dt/2 a^n;  v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the same for
+    u, the magnetic variable, its cleaning scalar and the viscosity switch. dt is the
+    state's dt clipped so as not to pass ``t_stop``.
     """
     box = config.box
     support = config.kernel.support
@@ -165,6 +209,8 @@ def make_step(
         half = 0.5 * dt
         u_half = state.internal_energy + half * state.energy_rate
         alpha_half = state.viscosity_alpha + half * state.alpha_rate
+        mag_half = state.magnetic + half * state.magnetic_rate
+        clean_half = state.cleaning + half * state.cleaning_rate
         if kinematic is None:
             v_half = state.velocity + half * state.acceleration
             x_new = box.wrap(state.position + dt * v_half)
@@ -181,8 +227,10 @@ def make_step(
             velocity=v_pred,
             internal_energy=u_half + half * state.energy_rate,
             viscosity_alpha=alpha_half + half * state.alpha_rate,
+            magnetic=mag_half + half * state.magnetic_rate,
+            cleaning=clean_half + half * state.cleaning_rate,
         )
-        rates = compute_rates(config, params, predicted, nbr, t_new)
+        rates = compute_rates(config, params, predicted, nbr, t_new, scheme)
         velocity = v_pred if kinematic is not None else v_half + half * rates.acceleration
         alpha = alpha_half + half * rates.alpha_rate
         if config.viscosity_switch:
@@ -195,6 +243,8 @@ def make_step(
                 velocity=velocity,
                 internal_energy=u_half + half * rates.energy_rate,
                 viscosity_alpha=alpha,
+                magnetic=mag_half + half * rates.magnetic_rate,
+                cleaning=clean_half + half * rates.cleaning_rate,
                 time=t_new,
                 step=state.step + 1,
             ),
@@ -213,6 +263,8 @@ def make_step(
                         new.smoothing_length,
                         new.density,
                         new.acceleration,
+                        new.magnetic,
+                        new.cleaning,
                         new.dt,
                     )
                 ]

@@ -35,6 +35,11 @@ UNIT_EXPONENTS = {
     "ViscosityParameterRates": (0, 0, -1, 0, 0),
     "GradHTerms": (0, 0, 0, 0, 0),
     "SignalSpeeds": (0, 1, -1, 0, 0),
+    # B in mu0 = 1 units has the dimension of sqrt(pressure); SWIFT's convention of
+    # mass / (time^2 current) is used for the attribute so swiftsimio can read it.
+    "MagneticFluxDensities": (1, 0, -2, -1, 0),
+    "MagneticDivergences": (1, -1, -2, -1, 0),
+    "MagneticVectorPotentials": (1, 1, -2, -1, 0),
 }
 # state field -> snapshot dataset
 STATE_DATASETS = {
@@ -51,7 +56,21 @@ STATE_DATASETS = {
     "alpha_rate": "ViscosityParameterRates",
     "omega": "GradHTerms",
     "signal_speed": "SignalSpeeds",
+    "magnetic": "MagneticVariables",
+    "magnetic_rate": "MagneticVariableRates",
+    "cleaning": "CleaningScalars",
+    "cleaning_rate": "CleaningScalarRates",
+    "magnetic_field": "MagneticFluxDensities",
+    "magnetic_divergence": "MagneticDivergences",
 }
+MAGNETIC_FIELDS = (
+    "magnetic",
+    "magnetic_rate",
+    "cleaning",
+    "cleaning_rate",
+    "magnetic_field",
+    "magnetic_divergence",
+)
 UNIT_NAMES = (
     "Unit mass in cgs (U_M)",
     "Unit length in cgs (U_L)",
@@ -153,7 +172,8 @@ def write_snapshot(
         for key, value in sorted(parameters.items()):
             params_group.attrs[key] = _attr_value(value)
         part = f.create_group("PartType0")
-        fields = {STATE_DATASETS[k]: np.asarray(getattr(state, k)) for k in STATE_DATASETS}
+        keys = [k for k in STATE_DATASETS if scheme != "hydro" or k not in MAGNETIC_FIELDS]
+        fields = {STATE_DATASETS[k]: np.asarray(getattr(state, k)) for k in keys}
         fields["ParticleIDs"] = fields["ParticleIDs"].astype(np.uint64)
         fields["Pressures"] = np.asarray(pressure)
         fields.update(extra or {})
@@ -186,7 +206,13 @@ def read_snapshot(path) -> tuple[State, dict[str, Any]]:
         }
     dtype = str(header["Precision"])
     values = {}
+    n = int(np.ravel(header["NumPart_ThisFile"])[0])
     for key, name in STATE_DATASETS.items():
+        if name not in data and key in MAGNETIC_FIELDS:  # hydro snapshot
+            shape = (
+                (n, 3) if key in ("magnetic", "magnetic_rate", "magnetic_field") else (n,)
+            )
+            data[name] = np.zeros(shape, dtype=dtype)
         arr = data.pop(name)
         values[key] = jnp.asarray(arr.astype(np.int32) if key == "particle_id" else arr)
     state = State(

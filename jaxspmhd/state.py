@@ -22,6 +22,12 @@ class State:
     force evaluation, which the kick-drift-kick integrator reuses for its first half
     kick; ``dt`` is the step the next call will take (before clipping to an output time).
     ``signal_speed`` is the largest signal speed of each particle's pairs.
+
+    Magnetic fields (zero in pure hydrodynamics): ``magnetic`` is the evolved variable
+    of the scheme (B for direct induction, the periodic part of A for the vector
+    potential), ``cleaning`` its scalar (psi / c_h or the gauge phi), both with their
+    rates; ``magnetic_field`` is the B the force uses (smoothed for the vector potential)
+    and ``magnetic_divergence`` div B of the unsmoothed field.
     """
 
     position: jax.Array
@@ -36,6 +42,12 @@ class State:
     energy_rate: jax.Array
     alpha_rate: jax.Array
     signal_speed: jax.Array
+    magnetic: jax.Array
+    magnetic_rate: jax.Array
+    cleaning: jax.Array
+    cleaning_rate: jax.Array
+    magnetic_field: jax.Array
+    magnetic_divergence: jax.Array
     particle_id: jax.Array
     time: jax.Array
     step: jax.Array
@@ -58,7 +70,10 @@ class Params:
     on). alpha_min: floor of the switch. beta: quadratic viscosity coefficient.
     alpha_u: artificial conductivity. switch_decay: sigma of the decay time
     tau = h / (sigma c). c_courant, c_force: timestep factors. sound_speed: isothermal
-    sound speed.
+    sound speed. MHD: eta, the explicit magnetic diffusivity (vector potential, paper
+    Eq. 11); cleaning_speed and cleaning_damping, the multipliers of c_h (in units of the
+    fast speed) and of the damping rate c_h / h in the gauge / cleaning equations;
+    divb_correction, the weight of the -B div B force term (paper Eq. 9).
     """
 
     gamma: jax.Array = 5.0 / 3.0
@@ -70,6 +85,10 @@ class Params:
     c_courant: jax.Array = 0.3
     c_force: jax.Array = 0.25
     sound_speed: jax.Array = 1.0
+    eta: jax.Array = 0.0
+    cleaning_speed: jax.Array = 1.0
+    cleaning_damping: jax.Array = 1.0
+    divb_correction: jax.Array = 1.0
 
     def replace(self, **changes) -> Params:
         return dataclasses.replace(self, **changes)

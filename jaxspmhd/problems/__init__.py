@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import jax.numpy as jnp
+import numpy as np
+
 from ..precision import require
+from ..schemes import get_scheme
 from ..state import Params
 from ..validation import InputError
 from . import sod, sound_wave
@@ -65,11 +69,42 @@ def build_setup(name: str, **overrides: Any) -> Setup:
         raise InputError(f"dtype must be float32 or float64, got {options['dtype']!r}")
     require(options["dtype"])
     try:
-        return problem.build(options)
+        setup = problem.build(options)
+        return with_scheme(setup, options)
     except ValueError as err:
         if isinstance(err, InputError):
             raise
         raise InputError(str(err)) from err
+
+
+def with_scheme(setup: Setup, options: dict[str, Any]) -> Setup:
+    """Attach the magnetic scheme named in the options and its initial field: B from the
+    analytic curl for direct induction, the periodic part of A for the vector potential,
+    so both schemes start from the same field."""
+    name = options.get("scheme", "hydro")
+    extra = {}
+    if name == "vector-potential":
+        extra = {
+            "galilean": bool(options["galilean"]),
+            "smooth": bool(options["smooth_field"]),
+            "linear_gradient": tuple(
+                tuple(float(v) for v in row) for row in setup.linear_gradient
+            ),
+        }
+    scheme = get_scheme(name, **extra)
+    setup.scheme = scheme
+    if scheme.magnetic and setup.vector_potential is not None:
+        x = np.asarray(setup.state.position, dtype=np.float64)
+        magnetic, cleaning = scheme.initial_magnetic(
+            x, setup.vector_potential, setup.magnetic_field
+        )
+        dtype = setup.state.position.dtype
+        setup.state = setup.state.replace(
+            magnetic=jnp.asarray(magnetic, dtype=dtype),
+            cleaning=jnp.asarray(cleaning, dtype=dtype),
+            magnetic_field=jnp.asarray(setup.magnetic_field(x), dtype=dtype),
+        )
+    return setup
 
 
 __all__ = ["PROBLEMS", "Problem", "Setup", "build_setup", "get_problem", "problem_options"]

@@ -23,6 +23,12 @@ class Setup:
     params: Params
     output_times: np.ndarray
     options: dict[str, Any] = field(default_factory=dict)
+    # Magnetic set-up: A(x) and its analytic curl B(x) on (N, 3) numpy positions, and
+    # the constant gradient G of the non-periodic part of A (A = A_periodic + G x).
+    vector_potential: Callable | None = None
+    magnetic_field: Callable | None = None
+    linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    scheme: Any = None
 
 
 @dataclass(frozen=True)
@@ -43,6 +49,9 @@ COMMON_OPTIONS: dict[str, Any] = {
     "skin": 0.2,
     "batch_size": 2048,
     "n_outputs": 4,
+    "scheme": "hydro",
+    "galilean": False,  # vector potential: (v_a - v_b) . A_a form of Eq. 5
+    "smooth_field": True,  # vector potential: smooth B with Eq. 10 for the force
 }
 
 
@@ -87,6 +96,12 @@ def make_state(
         energy_rate=zeros,
         alpha_rate=zeros,
         signal_speed=jnp.ones(n, dtype=dtype),
+        magnetic=jnp.zeros((n, 3), dtype=dtype),
+        magnetic_rate=jnp.zeros((n, 3), dtype=dtype),
+        cleaning=zeros,
+        cleaning_rate=zeros,
+        magnetic_field=jnp.zeros((n, 3), dtype=dtype),
+        magnetic_divergence=zeros,
         particle_id=jnp.arange(n, dtype=jnp.int32),
         time=jnp.asarray(0.0, dtype=dtype),
         step=jnp.asarray(0, dtype=jnp.int32),
