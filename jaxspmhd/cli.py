@@ -65,7 +65,8 @@ def cmd_run(args) -> int:
             overrides["t_end"] = args.t_end
         if args.dtype is not None:
             overrides["dtype"] = args.dtype
-        overrides["scheme"] = args.scheme
+        if args.scheme is not None:
+            overrides["scheme"] = args.scheme
         setup = build_setup(args.problem, **overrides)
         run_dir = Path(args.out) if args.out else Path("runs") / args.problem
         run = Run(
@@ -100,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="problems and their defaults").set_defaults(func=cmd_list)
     run = sub.add_parser("run", help="run a problem")
     run.add_argument("problem", nargs="?")
-    run.add_argument("--scheme", default="hydro", choices=SCHEMES)
+    run.add_argument("--scheme", choices=SCHEMES, help="default: the problem's")
     run.add_argument("--n", type=int, help="resolution (particles per unit length)")
     run.add_argument("--t-end", type=float)
     run.add_argument("--out", help="run directory (default runs/PROBLEM)")

@@ -54,6 +54,27 @@ def shock_tube_figure(snap, exact_profiles, title: str):
     return fig
 
 
+def profile_figure(x, values, x_ref, reference, labels, ref_label, title, t):
+    """Profiles against x with a reference curve, one panel per field, -0.5 <= x <= 0.5."""
+    keys = list(labels)
+    cols = 3 if len(keys) > 4 else 2
+    rows = int(np.ceil(len(keys) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.2 * rows), sharex=True)
+    sel = (x >= -0.5) & (x <= 0.5)
+    ref_sel = (x_ref >= -0.5) & (x_ref <= 0.5)
+    for ax, key in zip(axes.flat, keys, strict=False):
+        ax.plot(x[sel], values[key][sel], ".", ms=1.5, alpha=0.4, label="jaxspmhd")
+        ax.plot(x_ref[ref_sel], reference[key][ref_sel], "k-", lw=1, label=ref_label)
+        ax.set_ylabel(labels[key])
+        ax.set_xlabel("x")
+    for ax in list(axes.flat)[len(keys) :]:
+        ax.axis("off")
+    axes.flat[0].legend(loc="best", markerscale=6)
+    fig.suptitle(f"{title}, t = {t:.3g}")
+    fig.tight_layout()
+    return fig
+
+
 def sound_wave_figure(snap):
     """v_x against x with the linear travelling-wave solution."""
     t = snap["time"]

@@ -11,10 +11,12 @@ from ..precision import require
 from ..schemes import get_scheme
 from ..state import Params
 from ..validation import InputError
-from . import sod, sound_wave
+from . import brio_wu, sod, sound_wave
 from .base import COMMON_OPTIONS, Problem, Setup
 
-PROBLEMS: dict[str, Problem] = {p.name: p for p in (sod.PROBLEM, sound_wave.PROBLEM)}
+PROBLEMS: dict[str, Problem] = {
+    p.name: p for p in (sod.PROBLEM, sound_wave.PROBLEM, brio_wu.PROBLEM)
+}
 
 
 def get_problem(name: str) -> Problem:

@@ -42,26 +42,31 @@ DEFAULTS = {
 }
 
 
-def build(options) -> Setup:
-    n = int(options["n"])
-    width = int(options["width"])
+def tube_lattice(n: int, width: int):
+    """Equal-mass particles on two cubic lattices, spacing 1/n for x < 0 and 2/n for
+    x >= 0 (an 8:1 density ratio), in the periodic box [-1, 1) x [0, w) x [0, w) with
+    w = width / n. Returns positions, the left-state mask, the particle mass for unit
+    left density, and the box."""
     if n < 4 or n % 2:
-        raise ValueError(f"sod: n must be an even integer >= 4, got {n}")
+        raise ValueError(f"n must be an even integer >= 4, got {n}")
     if width < 2 or width % 2:
-        raise ValueError(f"sod: width must be an even integer >= 2, got {width}")
-    gamma = float(options["gamma"])
+        raise ValueError(f"width must be an even integer >= 2, got {width}")
     dx = 1.0 / n
     size_yz = width * dx
     dense = cubic_lattice((n, width, width), dx, (-1.0, 0.0, 0.0))
     sparse = cubic_lattice((n // 2, width // 2, width // 2), 2 * dx, (0.0, 0.0, 0.0))
     position = np.concatenate([dense, sparse])
-    on_left = position[:, 0] < 0
+    box = Box((-1.0, 0.0, 0.0), (2.0, size_yz, size_yz))
+    return position, position[:, 0] < 0, dx**3, box
+
+
+def build(options) -> Setup:
+    gamma = float(options["gamma"])
+    position, on_left, m, box = tube_lattice(int(options["n"]), int(options["width"]))
     rho = np.where(on_left, LEFT[0], RIGHT[0])
     p = np.where(on_left, LEFT[2], RIGHT[2])
-    mass = np.full(len(position), LEFT[0] * dx**3)
-    config = make_config(
-        options, box=Box((-1.0, 0.0, 0.0), (2.0, size_yz, size_yz)), eos="adiabatic"
-    )
+    mass = np.full(len(position), m)
+    config = make_config(options, box=box, eos="adiabatic")
     h = config.h_fact * (mass / rho) ** (1.0 / 3.0)
     state = make_state(
         position,

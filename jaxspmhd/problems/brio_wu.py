@@ -1,0 +1,135 @@
+"""Brio & Wu (1988) MHD shock tube in 3D (paper Sect. 3.3): gamma = 2,
+(rho, P, B_y) = (1, 1, 1) for x < 0 and (0.125, 0.1, -1) for x > 0, B_x = 0.75,
+t_end = 0.1; the particle layout of the Sod tube (periodic in all axes, a mirrored
+interface at x = +-1 whose waves stay outside -0.5 <= x <= 0.5 by t = 0.1).
+
+The field is given by a vector potential, A_z = |x| (periodic over [-1, 1)) and
+A_y = -0.75 z (the non-periodic part, A = A_periodic + G x with G_yz = -0.75), so
+B = curl A = (0.75, -sign(x), 0); the direct-induction scheme starts from that B.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..reference import mhd1d
+from .base import Problem, Setup, make_config, make_params, make_state, output_times
+from .sod import tube_lattice
+
+LEFT = mhd1d.BRIO_WU_LEFT
+RIGHT = mhd1d.BRIO_WU_RIGHT
+BX = mhd1d.BRIO_WU_BX
+
+DEFAULTS = {
+    "n": 48,
+    "width": 16,
+    "t_end": 0.1,
+    "gamma": 2.0,
+    "alpha": 1.0,
+    "alpha_u": 1.0,
+    "kernel": "wendland-c4",
+    "h_fact": 1.6,
+    "scheme": "vector-potential",
+}
+FIELDS = ("rho", "vx", "vy", "By", "p")
+
+
+def vector_potential(x):
+    a = np.zeros_like(x)
+    a[:, 1] = -BX * x[:, 2]
+    a[:, 2] = np.abs(x[:, 0])
+    return a
+
+
+def magnetic_field(x):
+    b = np.zeros_like(x)
+    b[:, 0] = BX
+    b[:, 1] = -np.sign(x[:, 0])
+    return b
+
+
+def build(options) -> Setup:
+    gamma = float(options["gamma"])
+    position, on_left, m, box = tube_lattice(int(options["n"]), int(options["width"]))
+    rho = np.where(on_left, LEFT[0], RIGHT[0])
+    p = np.where(on_left, LEFT[4], RIGHT[4])
+    mass = np.full(len(position), m)
+    config = make_config(options, box=box, eos="adiabatic")
+    h = config.h_fact * (mass / rho) ** (1.0 / 3.0)
+    state = make_state(
+        position,
+        np.zeros_like(position),
+        mass,
+        p / ((gamma - 1.0) * rho),
+        h,
+        dtype=options["dtype"],
+        alpha=float(options["alpha"]),
+    )
+    gradient = ((0.0, 0.0, 0.0), (0.0, 0.0, -BX), (0.0, 0.0, 0.0))
+    return Setup(
+        state,
+        config,
+        make_params(options),
+        output_times(float(options["t_end"]), int(options["n_outputs"])),
+        options,
+        vector_potential=vector_potential,
+        magnetic_field=magnetic_field,
+        linear_gradient=gradient,
+    )
+
+
+def reference_profiles(t, n_cells=2000):
+    """Cell centres and (rho, vx, vy, By, p) of the 1D HLLD grid solution."""
+    x, w = mhd1d.solve_shock_tube(LEFT, RIGHT, BX, mhd1d.BRIO_WU_GAMMA, t, n_cells=n_cells)
+    return x, {"rho": w[0], "vx": w[1], "vy": w[2], "By": w[5], "p": w[4]}
+
+
+def sph_profiles(snap_or_state, pressure):
+    get = (
+        (lambda k: np.asarray(snap_or_state[k]))
+        if isinstance(snap_or_state, dict)
+        else (lambda k: np.asarray(getattr(snap_or_state, k)))
+    )
+    x = get("position")[:, 0]
+    v = get("velocity")
+    b = get("magnetic_field")
+    return x, {
+        "rho": get("density"),
+        "vx": v[:, 0],
+        "vy": v[:, 1],
+        "By": b[:, 1],
+        "p": np.asarray(pressure),
+    }
+
+
+def l1_errors(x, values, t, lo=-0.5, hi=0.5):
+    """Mean |SPH - reference| over particles with lo <= x <= hi, per field."""
+    xr, ref = reference_profiles(t)
+    sel = (x >= lo) & (x <= hi)
+    return {
+        k: float(np.mean(np.abs(values[k][sel] - np.interp(x[sel], xr, ref[k]))))
+        for k in FIELDS
+    }
+
+
+def plot(snapshot):
+    from ..plotting import profile_figure
+
+    x, values = sph_profiles(snapshot, snapshot["pressure"])
+    xr, ref = reference_profiles(snapshot["time"])
+    labels = {"rho": r"$\rho$", "vx": r"$v_x$", "vy": r"$v_y$", "By": r"$B_y$", "p": r"$P$"}
+    return profile_figure(
+        x,
+        values,
+        xr,
+        ref,
+        labels,
+        "1D HLLD grid",
+        f"Brio-Wu (3D, {snapshot['parameters']['scheme']})",
+        snapshot["time"],
+    )
+
+
+PROBLEM = Problem(
+    "brio-wu", "3D Brio-Wu MHD shock tube, gamma = 2, t_end = 0.1", DEFAULTS, build, plot
+)

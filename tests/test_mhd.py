@@ -1,0 +1,140 @@
+"""Magnetic schemes: uniform fields, the curl of an analytic vector potential, a
+differentiable MHD run, and the Brio-Wu tube running in both schemes."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxspmhd.driver import Run
+from jaxspmhd.integrator import REACHED_T_STOP, advance, initialise, make_step
+from jaxspmhd.neighbours import build_neighbour_list
+from jaxspmhd.problems import build_setup
+from jaxspmhd.problems.base import Setup
+from jaxspmhd.schemes import DirectInduction, VectorPotential
+
+B0 = np.array([0.3, -0.4, 0.5])
+V0 = np.array([0.7, 0.2, -0.4])
+
+
+def uniform_field_setup(scheme_name):
+    """A lattice in uniform motion with a uniform field: A = (B0 x r) / 2 = G r."""
+    base = build_setup("sound-wave", n=8, amplitude=0.0, dtype="float64", alpha=1.0)
+    eps = np.zeros((3, 3, 3))
+    for i, j, k in [(0, 1, 2), (1, 2, 0), (2, 0, 1)]:
+        eps[i, j, k], eps[i, k, j] = 1.0, -1.0
+    gradient = 0.5 * np.einsum("ijk,j->ik", eps, B0)
+    state = base.state.replace(velocity=jnp.broadcast_to(jnp.asarray(V0), (512, 3)))
+    if scheme_name == "vector-potential":
+        scheme = VectorPotential(linear_gradient=tuple(map(tuple, gradient)))
+        state = state.replace(magnetic=jnp.zeros((512, 3)))
+    else:
+        scheme = DirectInduction()
+        state = state.replace(magnetic=jnp.broadcast_to(jnp.asarray(B0), (512, 3)))
+    return Setup(
+        state, base.config, base.params, base.output_times, base.options, scheme=scheme
+    ), gradient
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_uniform_field_in_uniform_motion_stays_uniform(scheme):
+    setup, gradient = uniform_field_setup(scheme)
+    # curl (G x) = B0 for the chosen G (the analytic check of the set-up itself).
+    curl = np.array(
+        [
+            gradient[2, 1] - gradient[1, 2],
+            gradient[0, 2] - gradient[2, 0],
+            gradient[1, 0] - gradient[0, 1],
+        ]
+    )
+    np.testing.assert_allclose(curl, B0, rtol=1e-14)
+    run = Run(setup, None, progress=False)
+    start = run.steps(0)
+    end = run.steps(10, start)
+    for state in (start, end):
+        b = np.asarray(state.magnetic_field)
+        assert np.max(np.abs(b - B0)) < 1e-12, (
+            f"{scheme}: B deviates {np.abs(b - B0).max()}"
+        )
+        assert np.max(np.abs(np.asarray(state.magnetic_divergence))) < 1e-10
+        np.testing.assert_allclose(
+            np.asarray(state.velocity), np.broadcast_to(V0, (512, 3)), atol=1e-12
+        )
+    assert float(end.time) > 0
+
+
+def test_curl_of_analytic_vector_potential_with_linear_part():
+    # A = (0, -0.75 z, sin(2 pi y) / (2 pi)) -> B = (cos(2 pi y) + 0.75, 0, 0).
+    base = build_setup("sound-wave", n=16, amplitude=0.0, dtype="float64")
+    x = np.asarray(base.state.position)
+    scheme = VectorPotential(
+        linear_gradient=((0, 0, 0), (0, 0, -0.75), (0, 0, 0)), smooth=False
+    )
+    periodic = np.zeros_like(x)
+    periodic[:, 2] = np.sin(2 * np.pi * x[:, 1]) / (2 * np.pi)
+    state = base.state.replace(magnetic=jnp.asarray(periodic))
+    run = Run(
+        Setup(state, base.config, base.params, base.output_times, scheme=scheme),
+        None,
+        progress=False,
+    )
+    settled = run.steps(0)
+    b = np.asarray(settled.magnetic_field)
+    exact = np.zeros_like(b)
+    exact[:, 0] = np.cos(2 * np.pi * x[:, 1]) + 0.75
+    err = np.sqrt(np.mean((b - exact) ** 2))
+    # The SPH curl's second-order error at n = 16 (test_sph measures the order).
+    assert err < 0.02, f"rms error of curl A = {err}"
+    assert np.max(np.abs(b[:, 1:])) < 1e-12
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_brio_wu_runs_both_schemes(scheme):
+    setup = build_setup("brio-wu", n=16, t_end=0.02, n_outputs=1, scheme=scheme)
+    result = Run(setup, None, progress=False).execute()
+    state = result.state
+    assert float(state.time) == pytest.approx(0.02)
+    b = np.asarray(state.magnetic_field)
+    # B_x = 0.75 is carried by the linear part (VP) or the initial field (DI).
+    x = np.asarray(state.position)[:, 0]
+    far = (np.abs(x) > 0.25) & (np.abs(x) < 0.75)  # clear of both interfaces
+    assert np.allclose(b[far, 0], 0.75, atol=0.05), b[far, 0]
+    assert np.all(np.isfinite(b))
+
+
+def test_grad_wrt_eta_matches_finite_differences():
+    setup = build_setup("sound-wave", n=8, amplitude=0.0, dtype="float64", alpha=1.0)
+    x = np.asarray(setup.state.position)
+    k = 2 * np.pi
+    periodic = np.zeros_like(x)
+    periodic[:, 2] = np.sin(k * x[:, 1]) / k  # B_x = cos(k y)
+    periodic[:, 1] = np.sin(k * x[:, 0]) / k  # B_z = cos(k x)
+    scheme = VectorPotential()
+    config = setup.config
+    rng = np.random.default_rng(3)
+    state = setup.state.replace(
+        magnetic=jnp.asarray(0.3 * periodic),
+        velocity=jnp.asarray(0.05 * rng.normal(size=x.shape)),
+    )
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, skin=0.5
+    )
+    step = make_step(config, scheme)
+
+    @jax.jit
+    def magnetic_energy(eta):
+        params = setup.params.replace(eta=eta)
+        s = initialise(config, params, state, nbr, scheme)
+        s, status = advance(step, s, params, nbr, jnp.inf, 20, 20)
+        e = jnp.sum(s.mass * jnp.sum(s.magnetic_field**2, axis=1) / (2 * s.density))
+        return e, status
+
+    eta = jnp.asarray(0.01)
+    value, status = magnetic_energy(eta)
+    assert int(status) == REACHED_T_STOP
+    grad = float(jax.grad(lambda e: magnetic_energy(e)[0])(eta))
+    h = 1e-6
+    fd = float((magnetic_energy(eta + h)[0] - magnetic_energy(eta - h)[0]) / (2 * h))
+    print(f"dE_mag/deta: grad {grad:.10e}, central difference {fd:.10e}")
+    assert grad < 0, "diffusion must remove magnetic energy"
+    assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
