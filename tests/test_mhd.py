@@ -138,3 +138,73 @@ def test_grad_wrt_eta_matches_finite_differences():
     print(f"dE_mag/deta: grad {grad:.10e}, central difference {fd:.10e}")
     assert grad < 0, "diffusion must remove magnetic energy"
     assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
+
+
+def abc_flow(x, t, params):
+    """A smooth periodic flow with vorticity and compression (kinematic tests)."""
+    k = 2 * jnp.pi
+    return 0.5 * jnp.stack(
+        [
+            jnp.sin(k * x[:, 1] + 0.3) + 0.3 * jnp.sin(k * x[:, 0]),
+            jnp.sin(k * x[:, 2] + 1.1),
+            jnp.sin(k * x[:, 0] + 2.0),
+        ],
+        axis=-1,
+    )
+
+
+@pytest.fixture(scope="module")
+def kinematic_div_b():
+    out = {}
+    for name in ("vector-potential", "direct-induction"):
+        base = build_setup("sound-wave", n=12, amplitude=0.0, dtype="float64")
+        x = np.asarray(base.state.position)
+        k = 2 * np.pi
+        a = (
+            np.stack(
+                [np.sin(k * x[:, 2]), np.sin(k * x[:, 0]), np.sin(k * x[:, 1])], axis=-1
+            )
+            / k
+        )
+        b = np.stack(
+            [np.cos(k * x[:, 1]), np.cos(k * x[:, 2]), np.cos(k * x[:, 0])], axis=-1
+        )
+        config = base.config.replace(prescribed_velocity=abc_flow, hydro_forces=False)
+        scheme = VectorPotential() if name == "vector-potential" else DirectInduction()
+        state = base.state.replace(
+            magnetic=jnp.asarray(a if scheme.name == "vector-potential" else b)
+        )
+        run = Run(
+            Setup(state, config, base.params, base.output_times, scheme=scheme),
+            None,
+            progress=False,
+        )
+        start = run.steps(0)
+        end = run.steps(40, start)
+
+        def err(s):
+            bb = np.linalg.norm(np.asarray(s.magnetic_field), axis=1)
+            return float(
+                np.mean(
+                    np.asarray(s.smoothing_length)
+                    * np.abs(np.asarray(s.magnetic_divergence))
+                    / bb
+                )
+            )
+
+        out[name] = (err(start), err(end), float(end.time))
+    return out
+
+
+def test_kinematic_div_b_levels(kinematic_div_b):
+    vp0, vp1, t = kinematic_div_b["vector-potential"]
+    di0, di1, _ = kinematic_div_b["direct-induction"]
+    print(
+        f"mean h|divB|/|B| after t = {t:.3f}: vector potential {vp0:.2e} -> {vp1:.2e}, "
+        f"direct induction {di0:.2e} -> {di1:.2e}"
+    )
+    # B = curl A: div B is the discretisation error of div(curl), not accumulated.
+    assert vp1 < 0.05, vp1
+    # Direct induction: div B grows from the initial discretisation level but the
+    # cleaning keeps it bounded.
+    assert di1 < 0.2, di1
