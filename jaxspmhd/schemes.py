@@ -249,6 +249,9 @@ class VectorPotential:
         norm = dens.omega * dens.density
         div_a = -div / norm
         da = -rate / norm[:, None] + (2.0 * eta * dens.density)[:, None] * lap
+        # The state holds A_periodic = A - G x: as the particle moves, G x changes by
+        # G v dt on its own, so dA_periodic/dt = dA/dt - G v.
+        da = da - state.velocity @ gradient.T
         c_h = params.cleaning_speed * fast
         dphi = (
             -(c_h**2) * div_a

@@ -208,3 +208,33 @@ def test_kinematic_div_b_levels(kinematic_div_b):
     # Direct induction: div B grows from the initial discretisation level but the
     # cleaning keeps it bounded.
     assert di1 < 0.2, di1
+
+
+def alfven_speed(scheme, n):
+    from jaxspmhd.problems.alfven_wave import wave_phase
+
+    setup = build_setup("alfven-wave", scheme=scheme, n=n, n_outputs=1, dtype="float64")
+    amp0, phase0 = wave_phase(setup.state.position, setup.state.magnetic_field[:, 1])
+    state = Run(setup, None, progress=False).execute().state
+    amp1, phase1 = wave_phase(state.position, state.magnetic_field[:, 1])
+    shift = (phase1 - phase0 + np.pi) % (2 * np.pi) - np.pi
+    return -shift / (2 * np.pi * float(state.time)), amp1 / amp0
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_alfven_wave_speed_at_n16(scheme):
+    # Measured at n = 16 (M6, h_fact 1.0, t = 0.3): speed 0.945 v_A (vector potential,
+    # smoothed B; 0.964 unsmoothed) and 0.968 v_A (direct induction); B amplitude 0.978
+    # and 0.998. The error falls with resolution (n = 24: 0.975 and 0.986); the 2%
+    # criterion is checked at n = 32 in the slow test.
+    speed, amp = alfven_speed(scheme, 16)
+    print(f"{scheme}: Alfven speed {speed:.4f} v_A, amplitude ratio {amp:.4f}")
+    assert abs(speed - 1) < 0.06 and amp > 0.95, (speed, amp)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_alfven_wave_speed_within_two_percent(scheme):
+    speed, amp = alfven_speed(scheme, 32)
+    print(f"{scheme}: Alfven speed {speed:.4f} v_A, amplitude ratio {amp:.4f} at n = 32")
+    assert abs(speed - 1) < 0.02, speed
