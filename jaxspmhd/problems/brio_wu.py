@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..reference import mhd1d
-from .base import Problem, Setup, make_config, make_params, make_state, output_times
-from .sod import tube_lattice
+from .base import Problem, Setup, make_params, output_times
+from .sod import shock_tube_state
 
 LEFT = mhd1d.BRIO_WU_LEFT
 RIGHT = mhd1d.BRIO_WU_RIGHT
@@ -49,22 +49,7 @@ def magnetic_field(x):
 
 
 def build(options) -> Setup:
-    gamma = float(options["gamma"])
-    position, on_left, m, box = tube_lattice(int(options["n"]), int(options["width"]))
-    rho = np.where(on_left, LEFT[0], RIGHT[0])
-    p = np.where(on_left, LEFT[4], RIGHT[4])
-    mass = np.full(len(position), m)
-    config = make_config(options, box=box, eos="adiabatic")
-    h = config.h_fact * (mass / rho) ** (1.0 / 3.0)
-    state = make_state(
-        position,
-        np.zeros_like(position),
-        mass,
-        p / ((gamma - 1.0) * rho),
-        h,
-        dtype=options["dtype"],
-        alpha=float(options["alpha"]),
-    )
+    state, config = shock_tube_state(options, LEFT[0], RIGHT[0], LEFT[4], RIGHT[4])
     gradient = ((0.0, 0.0, 0.0), (0.0, 0.0, -BX), (0.0, 0.0, 0.0))
     return Setup(
         state,

@@ -60,12 +60,14 @@ def tube_lattice(n: int, width: int):
     return position, position[:, 0] < 0, dx**3, box
 
 
-def build(options) -> Setup:
+def shock_tube_state(options, left_rho, right_rho, left_p, right_p):
+    """State (at rest) and Config of a two-state tube on :func:`tube_lattice`, with
+    u = P / ((gamma - 1) rho) and h from the set-up density."""
     gamma = float(options["gamma"])
     position, on_left, m, box = tube_lattice(int(options["n"]), int(options["width"]))
-    rho = np.where(on_left, LEFT[0], RIGHT[0])
-    p = np.where(on_left, LEFT[2], RIGHT[2])
-    mass = np.full(len(position), m)
+    rho = np.where(on_left, left_rho, right_rho)
+    p = np.where(on_left, left_p, right_p)
+    mass = np.full(len(position), m * left_rho)
     config = make_config(options, box=box, eos="adiabatic")
     h = config.h_fact * (mass / rho) ** (1.0 / 3.0)
     state = make_state(
@@ -77,6 +79,11 @@ def build(options) -> Setup:
         dtype=options["dtype"],
         alpha=float(options["alpha"]),
     )
+    return state, config
+
+
+def build(options) -> Setup:
+    state, config = shock_tube_state(options, LEFT[0], RIGHT[0], LEFT[2], RIGHT[2])
     return Setup(
         state,
         config,
