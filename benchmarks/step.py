@@ -21,7 +21,9 @@ import sys
 import time
 
 
-def measure(n: int, dtype: str, steps: int, kernel: str, problem: str) -> dict:
+def measure(
+    n: int, dtype: str, steps: int, kernel: str, problem: str, scheme: str = "hydro"
+) -> dict:
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -30,8 +32,10 @@ def measure(n: int, dtype: str, steps: int, kernel: str, problem: str) -> dict:
     from jaxspmhd.neighbours import build_neighbour_list
     from jaxspmhd.problems import build_setup
 
-    setup = build_setup(problem, n=n, dtype=dtype, kernel=kernel, amplitude=1e-3)
-    config, params, state = setup.config, setup.params, setup.state
+    setup = build_setup(
+        problem, n=n, dtype=dtype, kernel=kernel, amplitude=1e-3, scheme=scheme
+    )
+    config, params, state, sch = setup.config, setup.params, setup.state, setup.scheme
     t0 = time.perf_counter()
     nbr = build_neighbour_list(
         state.position,
@@ -41,8 +45,8 @@ def measure(n: int, dtype: str, steps: int, kernel: str, problem: str) -> dict:
         config.skin,
     )
     build_seconds = time.perf_counter() - t0
-    state = jax.jit(lambda s, p, nb: initialise(config, p, s, nb))(state, params, nbr)
-    step = jax.jit(make_step(config))
+    state = jax.jit(lambda s, p, nb: initialise(config, p, s, nb, sch))(state, params, nbr)
+    step = jax.jit(make_step(config, sch))
     t_stop = jnp.asarray(np.inf, dtype=state.time.dtype)
     t0 = time.perf_counter()
     jax.block_until_ready(step(state, params, nbr, t_stop))
@@ -60,6 +64,7 @@ def measure(n: int, dtype: str, steps: int, kernel: str, problem: str) -> dict:
     cpu = float(np.median(cpu_times))
     return {
         "problem": problem,
+        "scheme": scheme,
         "kernel": kernel,
         "n": n,
         "n_particles": n_particles,
@@ -89,13 +94,25 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--kernel", default="cubic")
     parser.add_argument("--problem", default="sound-wave")
+    parser.add_argument(
+        "--scheme",
+        default="hydro",
+        choices=["hydro", "vector-potential", "direct-induction"],
+    )
     parser.add_argument("--json", help="write the results to this file")
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
         print(
             json.dumps(
-                measure(args.n[0], args.dtype[0], args.steps, args.kernel, args.problem)
+                measure(
+                    args.n[0],
+                    args.dtype[0],
+                    args.steps,
+                    args.kernel,
+                    args.problem,
+                    args.scheme,
+                )
             )
         )
         return 0
@@ -117,6 +134,8 @@ def main(argv=None) -> int:
                 args.kernel,
                 "--problem",
                 args.problem,
+                "--scheme",
+                args.scheme,
             ]
             env = {**os.environ, "JAX_ENABLE_X64": "1" if dtype == "float64" else "0"}
             out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
