@@ -30,14 +30,16 @@ def lorentz_pair_force(b_a, b_b, coeff_a, coeff_b, grad_a, grad_b, divb_correcti
     Returns:
       (K, 3): sum over b gives (1/rho) d M^ij / dx^j - B^i (div B)/rho at particle a.
     """
-    m_a = stress_tensor(b_a)
-    m_b = stress_tensor(b_b)
-    force = coeff_a[:, None] * jnp.einsum("ij,kj->ki", m_a, grad_a) + coeff_b[
-        :, None
-    ] * jnp.einsum("kij,kj->ki", m_b, grad_b)
-    div_terms = coeff_a * jnp.sum(b_a[None, :] * grad_a, axis=-1) + coeff_b * jnp.sum(
-        b_b * grad_b, axis=-1
+    # M . g = B (B . g) - |B|^2 g / 2, without forming the 3 x 3 tensors.
+    ba_g = jnp.sum(b_a[None, :] * grad_a, axis=-1)
+    bb_g = jnp.sum(b_b * grad_b, axis=-1)
+    force = coeff_a[:, None] * (
+        b_a[None, :] * ba_g[:, None] - 0.5 * jnp.sum(b_a * b_a) * grad_a
     )
+    force = force + coeff_b[:, None] * (
+        b_b * bb_g[:, None] - 0.5 * jnp.sum(b_b * b_b, axis=-1)[:, None] * grad_b
+    )
+    div_terms = coeff_a * ba_g + coeff_b * bb_g
     return force - divb_correction * div_terms[:, None] * b_a[None, :]
 
 

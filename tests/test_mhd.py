@@ -285,3 +285,23 @@ def test_total_energy_with_lorentz_force(scheme):
     drift = abs(e1 - e0) / e0
     print(f"{scheme}: relative total-energy change {drift:.2e} over 30 steps")
     assert drift < 1e-3, drift
+
+
+def test_lorentz_pair_force_equals_stress_tensor_divergence_form():
+    from jaxspmhd.mhd import lorentz_pair_force, stress_tensor
+
+    rng = np.random.default_rng(0)
+    b_a, b_b = jnp.asarray(rng.normal(size=3)), jnp.asarray(rng.normal(size=(5, 3)))
+    ca, cb = jnp.asarray(rng.random(5)), jnp.asarray(rng.random(5))
+    ga, gb = jnp.asarray(rng.normal(size=(5, 3))), jnp.asarray(rng.normal(size=(5, 3)))
+    got = lorentz_pair_force(b_a, b_b, ca, cb, ga, gb, 0.0)
+    expected = ca[:, None] * jnp.einsum("ij,kj->ki", stress_tensor(b_a), ga) + cb[
+        :, None
+    ] * jnp.einsum("kij,kj->ki", stress_tensor(b_b), gb)
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    # The Borve term: -B_a times the symmetric div B estimate.
+    corrected = lorentz_pair_force(b_a, b_b, ca, cb, ga, gb, 1.0)
+    div = ca * (ga @ b_a) + cb * jnp.sum(b_b * gb, axis=-1)
+    np.testing.assert_allclose(
+        corrected, expected - div[:, None] * b_a[None, :], rtol=1e-12
+    )
