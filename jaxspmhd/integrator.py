@@ -91,7 +91,9 @@ def compute_rates(
         state.internal_energy,
         viscosity_alpha(config, params, state),
         nbr,
-        magnetic_field=field.force_field if scheme.magnetic else None,
+        magnetic_field=field.force_field
+        if scheme.magnetic and config.lorentz_force
+        else None,
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)

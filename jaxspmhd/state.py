@@ -112,6 +112,8 @@ class Config:
     external_acceleration: optional ``g(position, time, params) -> (N, 3)``.
     prescribed_velocity: optional ``v(position, time, params) -> (N, 3)`` (kinematic
       mode: velocities are imposed, hydrodynamic accelerations are not applied).
+    hydro_forces, lorentz_force: switch the pressure/viscous and the magnetic forces
+      (``lorentz_force=False`` with hydro on evolves the field passively in the flow).
     """
 
     box: Box = Box()
@@ -122,6 +124,7 @@ class Config:
     viscosity_switch: bool = False
     conductivity: bool = True
     hydro_forces: bool = True
+    lorentz_force: bool = True
     external_acceleration: Callable | None = field(default=None, compare=True)
     prescribed_velocity: Callable | None = field(default=None, compare=True)
     batch_size: int = 2048

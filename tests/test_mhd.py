@@ -305,3 +305,27 @@ def test_lorentz_pair_force_equals_stress_tensor_divergence_form():
     np.testing.assert_allclose(
         corrected, expected - div[:, None] * b_a[None, :], rtol=1e-12
     )
+
+
+def test_lorentz_force_switch_leaves_hydro_forces():
+    setup = build_setup("alfven-wave", scheme="direct-induction", n=8, dtype="float64")
+    nbr = build_neighbour_list(
+        setup.state.position,
+        setup.state.smoothing_length,
+        setup.config.box,
+        setup.config.kernel.support,
+    )
+    on = initialise(setup.config, setup.params, setup.state, nbr, setup.scheme)
+    off = initialise(
+        setup.config.replace(lorentz_force=False),
+        setup.params,
+        setup.state,
+        nbr,
+        setup.scheme,
+    )
+    hydro = initialise(setup.config, setup.params, setup.state, nbr)
+    # Uniform pressure: without the Lorentz force nothing accelerates the gas, but the
+    # field still evolves (the induction rates are the same).
+    assert float(jnp.max(jnp.abs(on.acceleration))) > 1e-3
+    np.testing.assert_allclose(off.acceleration, hydro.acceleration, atol=1e-12)
+    np.testing.assert_allclose(off.magnetic_rate, on.magnetic_rate, rtol=1e-10, atol=1e-12)
