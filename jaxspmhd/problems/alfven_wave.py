@@ -12,15 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..box import Box
-from .base import (
-    Problem,
-    Setup,
-    cubic_lattice,
-    make_config,
-    make_params,
-    make_state,
-    output_times,
-)
+from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
 
 DEFAULTS = {
     "n": 16,
@@ -69,11 +61,9 @@ def build(options) -> Setup:
         b[:, 2] = amp * np.cos(K * pos[:, 0])
         return b
 
-    return Setup(
+    return make_setup(
         state,
         config,
-        make_params(options),
-        output_times(float(options["t_end"]), int(options["n_outputs"])),
         options,
         vector_potential=vector_potential,
         magnetic_field=magnetic_field,

@@ -75,6 +75,13 @@ def make_params(options: dict[str, Any]) -> Params:
     return Params(**values).astype(options["dtype"])
 
 
+def make_setup(state: State, config: Config, options: dict[str, Any], **magnetic) -> Setup:
+    """Setup with the parameters and output times the options give; ``magnetic`` holds
+    the optional vector_potential, magnetic_field and linear_gradient."""
+    times = output_times(float(options["t_end"]), int(options["n_outputs"]))
+    return Setup(state, config, make_params(options), times, options, **magnetic)
+
+
 def make_state(
     position, velocity, mass, internal_energy, smoothing_length, *, dtype, alpha=1.0
 ) -> State:

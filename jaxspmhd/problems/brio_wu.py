@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..reference import mhd1d
-from .base import Problem, Setup, make_params, output_times
+from .base import Problem, Setup, make_setup
 from .sod import shock_tube_state
 
 LEFT = mhd1d.BRIO_WU_LEFT
@@ -51,11 +51,9 @@ def magnetic_field(x):
 def build(options) -> Setup:
     state, config = shock_tube_state(options, LEFT[0], RIGHT[0], LEFT[4], RIGHT[4])
     gradient = ((0.0, 0.0, 0.0), (0.0, 0.0, -BX), (0.0, 0.0, 0.0))
-    return Setup(
+    return make_setup(
         state,
         config,
-        make_params(options),
-        output_times(float(options["t_end"]), int(options["n_outputs"])),
         options,
         vector_potential=vector_potential,
         magnetic_field=magnetic_field,

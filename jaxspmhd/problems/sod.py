@@ -13,15 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..box import Box
-from .base import (
-    Problem,
-    Setup,
-    cubic_lattice,
-    make_config,
-    make_params,
-    make_state,
-    output_times,
-)
+from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
 
 LEFT = (1.0, 0.0, 1.0)
 RIGHT = (0.125, 0.0, 0.1)
@@ -84,13 +76,7 @@ def shock_tube_state(options, left_rho, right_rho, left_p, right_p):
 
 def build(options) -> Setup:
     state, config = shock_tube_state(options, LEFT[0], RIGHT[0], LEFT[2], RIGHT[2])
-    return Setup(
-        state,
-        config,
-        make_params(options),
-        output_times(float(options["t_end"]), int(options["n_outputs"])),
-        options,
-    )
+    return make_setup(state, config, options)
 
 
 def exact_profiles(x, t, gamma):

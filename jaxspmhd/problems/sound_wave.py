@@ -10,15 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..box import Box
-from .base import (
-    Problem,
-    Setup,
-    cubic_lattice,
-    make_config,
-    make_params,
-    make_state,
-    output_times,
-)
+from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
 
 DEFAULTS = {
     "n": 16,  # particles per unit length
@@ -66,13 +58,7 @@ def build(options) -> Setup:
         dtype=options["dtype"],
         alpha=float(options["alpha"]),
     )
-    return Setup(
-        state,
-        config,
-        make_params(options),
-        output_times(float(options["t_end"]), int(options["n_outputs"])),
-        options,
-    )
+    return make_setup(state, config, options)
 
 
 def wave_phase(position, velocity, k=2 * np.pi):
