@@ -8,9 +8,11 @@ import numpy as np
 from .state import State
 
 
-def global_diagnostics(state: State) -> dict[str, float]:
-    """E_kin = sum m v^2/2, E_therm = sum m u, E_mag = sum m B^2/(2 rho), mean |B|
-    (mass weighted), h |div B| / |B| (mean and max), momenta sum m v and sum m x cross v.
+def global_diagnostics(state: State, scheme=None) -> dict[str, float]:
+    """E_kin = sum m v^2/2, E_therm = sum m u, E_mag = sum m B^2/(2 rho), the
+    scheme's cleaning energy E_clean (sum m w^2/(2 rho) for direct induction, zero
+    otherwise), E_tot their sum, mean |B| (mass weighted), h |div B| / |B| (mean and
+    max), momenta sum m v and sum m x cross v.
 
     Computed in float64 on the host, so the sums add no round-off of their own.
     """
@@ -29,6 +31,7 @@ def global_diagnostics(state: State) -> dict[str, float]:
     e_therm = float(np.sum(m * u))
     p = np.sum(m[:, None] * v, axis=0)
     ang = np.sum(m[:, None] * np.cross(x, v), axis=0)
+    e_clean = 0.0 if scheme is None else scheme.cleaning_energy(state)
     return {
         "t": float(state.time),
         "step": int(state.step),
@@ -36,7 +39,8 @@ def global_diagnostics(state: State) -> dict[str, float]:
         "E_kin": e_kin,
         "E_therm": e_therm,
         "E_mag": e_mag,
-        "E_tot": e_kin + e_therm + e_mag,
+        "E_tot": e_kin + e_therm + e_mag + e_clean,
+        "E_clean": e_clean,
         "mean_B": float(np.sum(m * b_abs) / np.sum(m)),
         "divB_err_mean": float(np.mean(err)),
         "divB_err_max": float(np.max(err)),

@@ -253,7 +253,7 @@ class Run:
         if fresh and times[0] <= t_now:
             self.write_snapshot(state, index)
             if diag:
-                diag.write(global_diagnostics(state))
+                diag.write(global_diagnostics(state, self.scheme_obj))
         pending = [t for t in times if t > t_now * (1 + 1e-12) + 1e-300]
         n = state.n_particles
         start_step = int(state.step)
@@ -276,7 +276,7 @@ class Run:
                     state = new
                     steps_since_build += taken
                     if diag and taken:
-                        row = global_diagnostics(state)
+                        row = global_diagnostics(state, self.scheme_obj)
                         row["updates_per_s"] = (
                             (int(state.step) - start_step) * n / max(compute_seconds, 1e-9)
                         )

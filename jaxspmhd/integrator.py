@@ -119,6 +119,8 @@ def compute_rates(
         hydro.velocity_divergence,
         hydro.sound_speed,
     )
+    if config.eos == "adiabatic":
+        du = du + induction.heating
     return Rates(
         dens.density,
         dens.smoothing_length,

@@ -243,6 +243,7 @@ DIAGNOSTIC_COLUMNS = (
     "L_x",
     "L_y",
     "L_z",
+    "E_clean",
     "updates_per_s",
 )
 

@@ -73,7 +73,9 @@ class Params:
     sound speed. MHD: eta, the explicit magnetic diffusivity (vector potential, paper
     Eq. 11); cleaning_speed and cleaning_damping, the multipliers of c_h (in units of the
     fast speed) and of the damping rate c_h / h in the gauge / cleaning equations;
-    divb_correction, the weight of the -B div B force term (paper Eq. 9).
+    divb_correction, the weight of the -B div B force term (paper Eq. 9); alpha_b, the
+    artificial resistivity coefficient (its maximum with the switch; used only by a
+    scheme with ``resistivity`` on).
     """
 
     gamma: jax.Array = 5.0 / 3.0
@@ -89,6 +91,7 @@ class Params:
     cleaning_speed: jax.Array = 1.0
     cleaning_damping: jax.Array = 1.0
     divb_correction: jax.Array = 1.0
+    alpha_b: jax.Array = 1.0
 
     def replace(self, **changes) -> Params:
         return dataclasses.replace(self, **changes)

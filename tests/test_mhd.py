@@ -275,13 +275,16 @@ def test_total_energy_with_lorentz_force(scheme):
     from jaxspmhd.diagnostics import global_diagnostics
 
     # Alfven wave, no viscosity, conductivity or resistivity: E_kin + E_therm + E_mag
-    # over 30 steps (t = 0.47) changed by 1.7e-4 (vector potential) and 8.5e-5 (direct
-    # induction) when measured.
-    setup = build_setup("alfven-wave", scheme=scheme, n_outputs=1, dtype="float64")
+    # (+ E_clean for direct induction) over 30 steps (t = 0.47) changed by 1.7e-4
+    # (vector potential) and 8.5e-5 (direct induction) when measured.
+    setup = build_setup(
+        "alfven-wave", scheme=scheme, n_outputs=1, dtype="float64", resistivity="off"
+    )
     run = Run(setup, None, progress=False)
     start = run.steps(0)
     end = run.steps(30, start)
-    e0, e1 = global_diagnostics(start)["E_tot"], global_diagnostics(end)["E_tot"]
+    e0 = global_diagnostics(start, setup.scheme)["E_tot"]
+    e1 = global_diagnostics(end, setup.scheme)["E_tot"]
     drift = abs(e1 - e0) / e0
     print(f"{scheme}: relative total-energy change {drift:.2e} over 30 steps")
     assert drift < 1e-3, drift

@@ -86,8 +86,15 @@ def with_scheme(setup: Setup, options: dict[str, Any]) -> Setup:
     so both schemes start from the same field."""
     name = options.get("scheme", "hydro")
     extra = {}
+    if name in ("vector-potential", "direct-induction"):
+        choice = str(options.get("resistivity", "auto"))
+        if choice not in ("auto", "on", "off"):
+            raise InputError(f"option resistivity={choice!r}: expected auto, on or off")
+        if choice != "auto":
+            extra["resistivity"] = choice == "on"
+        extra["resistivity_switch"] = bool(options.get("resistivity_switch", False))
     if name == "vector-potential":
-        extra = {
+        extra |= {
             "galilean": bool(options["galilean"]),
             "smooth": bool(options["smooth_field"]),
             "linear_gradient": tuple(

@@ -52,6 +52,10 @@ COMMON_OPTIONS: dict[str, Any] = {
     "scheme": "hydro",
     "galilean": False,  # vector potential: (v_a - v_b) . A_a form of Eq. 5
     "smooth_field": True,  # vector potential: smooth B with Eq. 10 for the force
+    # artificial resistivity: "auto" (on for direct induction, off for the vector
+    # potential), "on" or "off"; the switch scales alpha_b by h |grad B| / |B|
+    "resistivity": "auto",
+    "resistivity_switch": False,
 }
 
 

@@ -1,0 +1,196 @@
+"""Artificial resistivity, its switch and the cleaning energy of direct induction."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxspmhd.box import Box
+from jaxspmhd.diagnostics import global_diagnostics
+from jaxspmhd.driver import Run
+from jaxspmhd.integrator import compute_rates
+from jaxspmhd.neighbours import build_neighbour_list
+from jaxspmhd.problems import build_setup
+from jaxspmhd.problems.base import Setup, make_state
+from jaxspmhd.schemes import DirectInduction, VectorPotential
+from jaxspmhd.sph import solve_density
+from jaxspmhd.state import Config, Params
+
+
+def random_magnetised_cloud(n=600, seed=5):
+    rng = np.random.default_rng(seed)
+    x = rng.random((n, 3))
+    m = np.full(n, 1.0 / n) * (1 + 0.5 * rng.random(n))
+    state = make_state(
+        x,
+        0.5 * rng.normal(size=(n, 3)),
+        m,
+        1.0 + 0.5 * rng.random(n),
+        np.full(n, 1.2 * n ** (-1 / 3)),
+        dtype="float64",
+    )
+    return state.replace(magnetic=jnp.asarray(rng.normal(size=(n, 3))))
+
+
+def rates(scheme, state, params=None, config=None):
+    config = config or Config(box=Box())
+    params = params or Params().astype("float64")
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, skin=1.0
+    )
+    return compute_rates(config, params, state, nbr, 0.0, scheme)
+
+
+@pytest.mark.parametrize("switch", [False, True])
+def test_resistive_heating_balances_magnetic_energy_loss(switch):
+    """Direct induction: the resistive part of dB/dt removes magnetic energy at exactly
+    the rate the resistive heating adds thermal energy (pairwise, so to round-off)."""
+    state = random_magnetised_cloud()
+    on = rates(DirectInduction(resistivity=True, resistivity_switch=switch), state)
+    off = rates(DirectInduction(resistivity=False), state)
+    m, rho = np.asarray(state.mass), np.asarray(on.density)
+    b = np.asarray(state.magnetic)
+    d_mag = np.sum(
+        m / rho * np.sum(b * np.asarray(on.magnetic_rate - off.magnetic_rate), 1)
+    )
+    d_therm = np.sum(m * np.asarray(on.energy_rate - off.energy_rate))
+    print(f"switch={switch}: dE_mag/dt {d_mag:.6e}, dE_therm/dt {d_therm:.6e}")
+    assert d_therm > 0 and d_mag < 0
+    assert abs(d_mag + d_therm) < 1e-12 * d_therm
+
+
+def test_resistivity_vanishes_without_relative_motion():
+    """v_sig,B = |v_ab x r_hat|: a field carried by a uniform velocity is not diffused."""
+    state = random_magnetised_cloud()
+    state = state.replace(
+        velocity=jnp.broadcast_to(jnp.asarray([0.3, -0.2, 0.1]), (600, 3))
+    )
+    on = rates(DirectInduction(resistivity=True), state)
+    off = rates(DirectInduction(resistivity=False), state)
+    np.testing.assert_allclose(on.magnetic_rate, off.magnetic_rate, rtol=0, atol=1e-12)
+
+
+def test_vector_potential_resistivity_balances_heating_to_leading_order():
+    """Vector potential with resistivity on: the extra dA/dt lowers E_mag (through the
+    SPH curl of dA/dt) at the rate the reported heating adds, up to the discretisation
+    error (measured 2.7% at n = 12, 1.0% at n = 16, 0.02% at n = 24), with random
+    particle velocities so the effective eta is statistically uniform (where eta varies
+    in space the A and B diffusion forms differ by grad eta terms)."""
+    setup = build_setup("sound-wave", n=16, amplitude=0.0, dtype="float64")
+    x = np.asarray(setup.state.position)
+    k = 2 * np.pi
+    a = np.zeros_like(x)
+    a[:, 2] = np.sin(k * x[:, 0]) / k  # B_y = -cos(k x)
+    v = 0.2 * np.random.default_rng(1).normal(size=x.shape)
+    state = setup.state.replace(magnetic=jnp.asarray(a), velocity=jnp.asarray(v))
+    on_scheme = VectorPotential(resistivity=True, smooth=False)
+    off_scheme = VectorPotential(smooth=False)
+    on = rates(on_scheme, state, config=setup.config)
+    off = rates(off_scheme, state, config=setup.config)
+    heating = float(np.sum(state.mass * (on.energy_rate - off.energy_rate)))
+    config = setup.config
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support
+    )
+    dens = density(config, state, nbr)
+    b = off_scheme.field(config, setup.params, state, dens, nbr).raw_field
+    rate = state.replace(magnetic=on.magnetic_rate - off.magnetic_rate)
+    db = off_scheme.field(config, setup.params, rate, dens, nbr).raw_field
+    d_mag = float(jnp.sum(state.mass / dens.density * jnp.sum(b * db, axis=1)))
+    print(f"vector potential: dE_mag/dt {d_mag:.5e}, heating {heating:.5e}")
+    assert d_mag < 0 and heating > 0
+    assert abs(d_mag + heating) < 0.02 * heating
+
+
+def density(config, state, nbr):
+    return solve_density(
+        config.kernel,
+        state.mass,
+        state.smoothing_length,
+        nbr,
+        config.box,
+        state.position,
+        h_fact=config.h_fact,
+        iterations=3,
+    )
+
+
+def switch_alpha(setup, state, scheme):
+    config = setup.config
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support
+    )
+    dens = density(config, state, nbr)
+    field = scheme.field(config, setup.params, state, dens, nbr)
+    return np.asarray(field.resistivity_alpha), np.asarray(dens.smoothing_length)
+
+
+def test_resistivity_switch_marks_jumps_and_scales_with_h():
+    """alpha_B = min(h |grad B| / |B|, 1): large at the Brio-Wu current sheet (measured
+    1.0 and 0.22 on the planes either side, 0.86 on the next), zero in the uniform
+    regions, and proportional to h for a smooth field."""
+    setup = build_setup(
+        "brio-wu", n=16, scheme="direct-induction", resistivity_switch=True, dtype="float64"
+    )
+    alpha, h = switch_alpha(setup, setup.state, setup.scheme)
+    x = np.asarray(setup.state.position[:, 0])
+    sheet = np.abs(x) < 0.5 * h
+    far = (np.abs(x) > 4 * h) & (np.abs(np.abs(x) - 1.0) > 4 * h)
+    print(
+        f"alpha_B within h/2 of the sheet {alpha[sheet].min():.3f} to "
+        f"{alpha[sheet].max():.3f}, far from it {alpha[far].max():.2e}"
+    )
+    assert alpha[sheet].max() == pytest.approx(1.0)
+    assert alpha[sheet].min() > 0.2
+    assert alpha[far].max() < 1e-6
+
+    means = []
+    for n in (12, 24):
+        base = build_setup("sound-wave", n=n, amplitude=0.0, dtype="float64")
+        xs = np.asarray(base.state.position)
+        b = np.zeros_like(xs)
+        b[:, 0] = 1.0
+        b[:, 1] = 0.5 * np.sin(2 * np.pi * xs[:, 2])
+        state = base.state.replace(magnetic=jnp.asarray(b))
+        alpha, _ = switch_alpha(base, state, DirectInduction(resistivity_switch=True))
+        means.append(float(np.mean(alpha)))
+    print(f"mean alpha_B for a smooth field: n = 12 {means[0]:.4f}, n = 24 {means[1]:.4f}")
+    assert 1.8 < means[0] / means[1] < 2.2
+
+
+def cleaning_exchange(c_courant, n_steps):
+    """Static particles, B_x with a Gaussian bump (div B != 0), no damping: returns the
+    energy moved into E_clean and the change of E_mag + E_clean."""
+    base = build_setup("sound-wave", n=12, amplitude=0.0, dtype="float64")
+    x = np.asarray(base.state.position)
+    b = np.zeros_like(x)
+    b[:, 0] = 1.0 + 0.3 * np.exp(-np.sum((x - 0.5) ** 2, axis=1) / 0.03)
+    config = base.config.replace(
+        prescribed_velocity=lambda pos, t, p: jnp.zeros_like(pos), hydro_forces=False
+    )
+    params = base.params.replace(cleaning_damping=0.0, c_courant=c_courant)
+    scheme = DirectInduction(resistivity=False)
+    state = base.state.replace(magnetic=jnp.asarray(b))
+    setup = Setup(state, config, params, base.output_times, scheme=scheme)
+    run = Run(setup, None, progress=False)
+    start = run.steps(0)
+    end = run.steps(n_steps, start)
+    d0, d1 = global_diagnostics(start, scheme), global_diagnostics(end, scheme)
+    change = d1["E_mag"] + d1["E_clean"] - d0["E_mag"] - d0["E_clean"]
+    return d1["E_clean"], change, float(end.time)
+
+
+def test_hyperbolic_cleaning_conserves_magnetic_plus_cleaning_energy():
+    """The cleaning wave moves magnetic energy into E_clean = sum m w^2 / (2 rho); the
+    pairwise forms conserve the sum exactly in the semi-discrete system, so what is
+    left is the time integration error, which falls faster than dt^2 (measured 5.0e-6
+    and 3.2e-7 of E_clean = 7e-5 at C_cour = 0.3 and 0.1, t = 0.29)."""
+    clean_a, change_a, t_a = cleaning_exchange(0.3, 20)
+    clean_b, change_b, t_b = cleaning_exchange(0.1, 60)
+    print(
+        f"t = {t_a:.3f}: E_clean {clean_a:.3e}, change of E_mag + E_clean {change_a:.2e}"
+        f" (C_cour 0.3), {change_b:.2e} (C_cour 0.1)"
+    )
+    assert abs(t_a - t_b) < 0.01 * t_a
+    assert clean_a > 1e-4 * 0.5
+    assert abs(change_b) < 0.01 * clean_b
+    assert abs(change_a) > 8.0 * abs(change_b)
