@@ -153,61 +153,111 @@ def abc_flow(x, t, params):
     )
 
 
-@pytest.fixture(scope="module")
-def kinematic_div_b():
-    out = {}
-    for name in ("vector-potential", "direct-induction"):
-        base = build_setup("sound-wave", n=12, amplitude=0.0, dtype="float64")
-        x = np.asarray(base.state.position)
-        k = 2 * np.pi
-        a = (
-            np.stack(
-                [np.sin(k * x[:, 2]), np.sin(k * x[:, 0]), np.sin(k * x[:, 1])], axis=-1
-            )
-            / k
-        )
-        b = np.stack(
-            [np.cos(k * x[:, 1]), np.cos(k * x[:, 2]), np.cos(k * x[:, 0])], axis=-1
-        )
-        config = base.config.replace(prescribed_velocity=abc_flow, hydro_forces=False)
-        scheme = VectorPotential() if name == "vector-potential" else DirectInduction()
-        state = base.state.replace(
-            magnetic=jnp.asarray(a if scheme.name == "vector-potential" else b)
-        )
-        run = Run(
-            Setup(state, config, base.params, base.output_times, scheme=scheme),
-            None,
-            progress=False,
-        )
-        start = run.steps(0)
-        end = run.steps(40, start)
+def random_flow(seed=11, n_modes=8, amplitude=0.5):
+    """A smooth random periodic flow: Fourier modes with integer wavevectors up to 2,
+    random polarisations and phases, compressive and rotational parts alike."""
+    rng = np.random.default_rng(seed)
+    waves = jnp.asarray(2 * np.pi * rng.integers(-2, 3, size=(n_modes, 3)), jnp.float64)
+    pol = jnp.asarray(rng.normal(size=(n_modes, 3)) * amplitude / np.sqrt(n_modes))
+    phase = jnp.asarray(2 * np.pi * rng.random(n_modes))
 
-        def err(s):
-            bb = np.linalg.norm(np.asarray(s.magnetic_field), axis=1)
-            return float(
-                np.mean(
-                    np.asarray(s.smoothing_length)
-                    * np.abs(np.asarray(s.magnetic_divergence))
-                    / bb
-                )
-            )
+    def flow(x, t, params):
+        return jnp.sin(x @ waves.T + phase) @ pol
 
-        out[name] = (err(start), err(end), float(end.time))
-    return out
+    return flow
 
 
-def test_kinematic_div_b_levels(kinematic_div_b):
-    vp0, vp1, t = kinematic_div_b["vector-potential"]
-    di0, di1, _ = kinematic_div_b["direct-induction"]
+def abc_potential(x):
+    k = 2 * np.pi
+    return np.stack([np.sin(k * x[:, 2]), np.sin(k * x[:, 0]), np.sin(k * x[:, 1])], -1) / k
+
+
+def abc_field(x):
+    k = 2 * np.pi
+    return np.stack([np.cos(k * x[:, 1]), np.cos(k * x[:, 2]), np.cos(k * x[:, 0])], -1)
+
+
+def mean_div_b_error(state, divergence=None):
+    """Mean h |div B| / |B| over particles."""
+    div = state.magnetic_divergence if divergence is None else divergence
+    b = np.linalg.norm(np.asarray(state.magnetic_field), axis=1)
+    return float(np.mean(np.asarray(state.smoothing_length) * np.abs(np.asarray(div)) / b))
+
+
+def curl_operator_level(config, params, state):
+    """h |div B| / |B| of the SPH curl of the analytic ABC potential on the particles
+    of ``state``: the error floor of div(curl) for that particle disorder."""
+    from jaxspmhd.sph import solve_density
+
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support
+    )
+    x = np.asarray(state.position)
+    probe = state.replace(magnetic=jnp.asarray(abc_potential(x)))
+    dens = solve_density(
+        config.kernel,
+        probe.mass,
+        probe.smoothing_length,
+        nbr,
+        config.box,
+        probe.position,
+        h_fact=config.h_fact,
+        iterations=2,
+    )
+    field = VectorPotential().field(config, params, probe, dens, nbr)
+    return mean_div_b_error(probe.replace(magnetic_field=field.raw_field), field.divergence)
+
+
+def kinematic_div_b(scheme, n, flow, n_steps, **params):
+    """Evolve the ABC field in the prescribed ``flow``: (error at start, error at the
+    end, the curl-operator level on the final particles, end time)."""
+    base = build_setup("sound-wave", n=n, amplitude=0.0, dtype="float64")
+    x = np.asarray(base.state.position)
+    config = base.config.replace(prescribed_velocity=flow, hydro_forces=False)
+    field = abc_potential(x) if scheme.name == "vector-potential" else abc_field(x)
+    state = base.state.replace(magnetic=jnp.asarray(field))
+    setup = Setup(state, config, base.params.replace(**params), base.output_times)
+    setup.scheme = scheme
+    run = Run(setup, None, progress=False)
+    start = run.steps(0)
+    end = run.steps(n_steps, start)
+    level = curl_operator_level(config, setup.params, end)
+    return mean_div_b_error(start), mean_div_b_error(end), level, float(end.time)
+
+
+def test_kinematic_div_b_levels():
+    vp0, vp1, level, t = kinematic_div_b(VectorPotential(), 12, abc_flow, 40)
+    di0, di1, _, _ = kinematic_div_b(DirectInduction(), 12, abc_flow, 40)
     print(
-        f"mean h|divB|/|B| after t = {t:.3f}: vector potential {vp0:.2e} -> {vp1:.2e}, "
-        f"direct induction {di0:.2e} -> {di1:.2e}"
+        f"mean h|divB|/|B| after t = {t:.3f}: vector potential {vp0:.2e} -> {vp1:.2e} "
+        f"(curl operator on the final particles {level:.2e}), direct induction "
+        f"{di0:.2e} -> {di1:.2e}"
     )
     # B = curl A: div B is the discretisation error of div(curl), not accumulated.
-    assert vp1 < 0.05, vp1
+    assert vp1 < 2.0 * level, (vp1, level)
     # Direct induction: div B grows from the initial discretisation level but the
     # cleaning keeps it bounded.
     assert di1 < 0.2, di1
+
+
+@pytest.mark.slow
+def test_kinematic_div_b_in_a_random_flow():
+    """n = 24, a random smooth flow for 60 steps: the vector potential stays at the curl
+    operator's level on the disordered particles; direct induction is held down by
+    cleaning (compared with the same run without cleaning, cleaning_speed = 0)."""
+    flow = random_flow()
+    vp0, vp1, level, t = kinematic_div_b(VectorPotential(), 24, flow, 60)
+    di0, di1, _, _ = kinematic_div_b(DirectInduction(), 24, flow, 60)
+    _, raw1, _, _ = kinematic_div_b(DirectInduction(), 24, flow, 60, cleaning_speed=0.0)
+    print(
+        f"mean h|divB|/|B| at t = {t:.3f}: vector potential {vp0:.2e} -> {vp1:.2e} "
+        f"(curl operator level {level:.2e}); direct induction {di0:.2e} -> {di1:.2e}, "
+        f"without cleaning {raw1:.2e}"
+    )
+    # Measured: VP 3.1e-2 against a curl level of 2.7e-2 at t = 0.15; DI 1.2e-2 with
+    # cleaning and 2.2e-2 without (cleaning removes 42%).
+    assert vp1 < 2.0 * level
+    assert di1 < 0.75 * raw1
 
 
 def alfven_speed(scheme, n):

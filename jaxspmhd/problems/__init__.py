@@ -11,12 +11,18 @@ from ..precision import require
 from ..schemes import get_scheme
 from ..state import Params
 from ..validation import InputError
-from . import alfven_wave, brio_wu, sod, sound_wave
+from . import alfven_wave, brio_wu, orszag_tang, sod, sound_wave
 from .base import COMMON_OPTIONS, Problem, Setup
 
 PROBLEMS: dict[str, Problem] = {
     p.name: p
-    for p in (sod.PROBLEM, sound_wave.PROBLEM, brio_wu.PROBLEM, alfven_wave.PROBLEM)
+    for p in (
+        sod.PROBLEM,
+        sound_wave.PROBLEM,
+        brio_wu.PROBLEM,
+        alfven_wave.PROBLEM,
+        orszag_tang.PROBLEM,
+    )
 }
 
 
