@@ -1,18 +1,29 @@
-"""Time the SPH step and the neighbour build.
+"""Time the full SPMHD step of a real run, its parts, and the neighbour search.
 
-    python -m benchmarks.step --n 32 64 --dtype float32 float64 --json results.json
+    python -m benchmarks.step --problem orszag-tang --scheme vector-potential \
+        --n 32 64 --dtype float32 float64 --json results.json --csv results.csv
 
-For each resolution n (n^3 particles on a periodic lattice carrying a sound wave) and
-precision: neighbour-build time, compile time, median time per step over ``--steps``
-steps on a fixed neighbour list (density with the Newton h iteration, forces, KDK
-integration), particle updates per second (wall and per CPU-second), pair interactions
-per second (listed pairs, padding excluded) and the process's peak resident memory.
-Each configuration runs in a fresh subprocess so peak memory and x64 mode are its own.
+For each scheme, resolution n (n^3 particles; the Orszag-Tang vortex in the unit cube by
+default) and precision, in a fresh subprocess (so peak memory and x64 mode are its own):
+
+- the run: ``--steps`` steps from t = 0 through the driver (``Run.steps``), so the h
+  iteration, the neighbour rebuilds the skin check asks for and the host round trips are
+  all in: wall and CPU seconds per step, particle updates per wall- and CPU-second,
+  builds and their share of the time. Compilation (and the initial h solve) is done
+  before, by a short warm-up run, and reported separately;
+- the parts, on one fixed list (median of ``--repeats`` calls each): the density loops
+  with the h iteration, the scheme's field loops (vector potential: curl, smoothing and
+  div B), the force and induction loop, and the integration (the step minus its rates);
+- pair interactions per second (listed pairs, padding excluded, times the loops of one
+  step), peak resident memory and the memory per particle above the process baseline.
+
+``--markdown`` prints the README table of the results.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import resource
@@ -20,140 +31,249 @@ import subprocess
 import sys
 import time
 
+SUMMARY_KEYS = (
+    "problem",
+    "scheme",
+    "n",
+    "n_particles",
+    "dtype",
+    "steps",
+    "seconds_per_step",
+    "particle_updates_per_s",
+    "particle_updates_per_cpu_s",
+)
 
-def measure(
-    n: int, dtype: str, steps: int, kernel: str, problem: str, scheme: str = "hydro"
-) -> dict:
+
+def rss_mib() -> float:
+    """Current resident memory of this process."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return float(line.split()[1]) / 1024
+    return float("nan")
+
+
+def median_seconds(fn, repeats: int) -> float:
+    import jax
+    import numpy as np
+
+    jax.block_until_ready(fn())
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def time_parts(run, state, nbr, repeats: int) -> dict:
+    """Median seconds of the density loops, the field loops, all rates and the step."""
     import jax
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxspmhd.integrator import initialise, make_step
-    from jaxspmhd.neighbours import build_neighbour_list
+    from jaxspmhd.integrator import compute_rates, density_of
+
+    config, params, scheme = run.config, run.params, run.scheme_obj
+
+    density = jax.jit(lambda s, nb: density_of(config, s, nb))
+    dens = density(state, nbr)
+    field = jax.jit(lambda s, d, nb: scheme.field(config, params, s, d, nb))
+    rates = jax.jit(lambda s, nb: compute_rates(config, params, s, nb, s.time, scheme))
+    t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
+    step = jax.jit(run._step)
+    t_density = median_seconds(lambda: density(state, nbr), repeats)
+    t_field = median_seconds(lambda: field(state, dens, nbr), repeats)
+    t_rates = median_seconds(lambda: rates(state, nbr), repeats)
+    t_step = median_seconds(lambda: step(state, params, nbr, t_inf), repeats)
+    return {
+        "density_seconds": t_density,
+        "field_seconds": t_field,
+        "force_induction_seconds": max(t_rates - t_density - t_field, 0.0),
+        "integration_seconds": max(t_step - t_rates, 0.0),
+        "fixed_list_step_seconds": t_step,
+    }
+
+
+def pair_loops(config, scheme) -> int:
+    """Pair loops of one step: density (per iteration), field, force and induction."""
+    density = config.newton_iterations + (1 if config.reevaluate_density else 0)
+    field = 0
+    if scheme.name == "vector-potential":
+        field = 2
+    elif scheme.name == "direct-induction" and scheme.resistivity_switch:
+        field = 1
+    return max(density, 1) + field + 1
+
+
+def measure(
+    problem: str, scheme: str, n: int, dtype: str, steps: int, repeats: int, options
+) -> dict:
+    import jax
+    import numpy as np
+
+    from jaxspmhd.driver import Run
     from jaxspmhd.problems import build_setup
 
-    setup = build_setup(
-        problem, n=n, dtype=dtype, kernel=kernel, amplitude=1e-3, scheme=scheme
-    )
-    config, params, state, sch = setup.config, setup.params, setup.state, setup.scheme
+    baseline = rss_mib()
+    extra = {"nz": 0} if problem == "orszag-tang" else {}
+    setup = build_setup(problem, n=n, dtype=dtype, scheme=scheme, **extra, **options)
+    run = Run(setup, None, progress=False)
     t0 = time.perf_counter()
-    nbr = build_neighbour_list(
-        state.position,
-        state.smoothing_length,
-        config.box,
-        config.kernel.support,
-        config.skin,
-    )
-    build_seconds = time.perf_counter() - t0
-    state = jax.jit(lambda s, p, nb: initialise(config, p, s, nb, sch))(state, params, nbr)
-    step = jax.jit(make_step(config, sch))
-    t_stop = jnp.asarray(np.inf, dtype=state.time.dtype)
-    t0 = time.perf_counter()
-    jax.block_until_ready(step(state, params, nbr, t_stop))
+    start = run.steps(0)
+    jax.block_until_ready(run.steps(10, start))
     compile_seconds = time.perf_counter() - t0
-    times, cpu_times = [], []
-    current = state
-    for _ in range(steps):
-        c0, t0 = time.process_time(), time.perf_counter()
-        current = jax.block_until_ready(step(current, params, nbr, t_stop)).state
-        times.append(time.perf_counter() - t0)
-        cpu_times.append(time.process_time() - c0)
-    n_particles = state.n_particles
-    pairs = int(np.sum(np.asarray(nbr.indices) < n_particles))
-    median = float(np.median(times))
-    cpu = float(np.median(cpu_times))
+    builds0, build_s0 = run.nbrs.builds, run.nbrs.build_seconds
+    c0, t0 = time.process_time(), time.perf_counter()
+    end = jax.block_until_ready(run.steps(steps, start))
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    builds = run.nbrs.builds - builds0
+    build_seconds = run.nbrs.build_seconds - build_s0
+    nbr = run.nbrs.build(start)
+    n_particles = start.n_particles
+    listed = int(np.sum(np.asarray(nbr.indices) < n_particles)) + int(nbr.extra_pairs)
+    parts = time_parts(run, start, nbr, repeats)
+    loops = pair_loops(run.config, run.scheme_obj)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {
         "problem": problem,
         "scheme": scheme,
-        "kernel": kernel,
+        "kernel": run.config.kernel.name,
         "n": n,
         "n_particles": n_particles,
         "dtype": dtype,
         "steps": steps,
-        "neighbour_capacity": nbr.capacity,
-        "mean_listed_neighbours": pairs / n_particles,
-        "neighbour_build_seconds": build_seconds,
+        "t_end": float(end.time),
+        "seconds_per_step": wall / steps,
+        "cpu_seconds_per_step": cpu / steps,
+        "particle_updates_per_s": n_particles * steps / wall,
+        "particle_updates_per_cpu_s": n_particles * steps / cpu,
         "compile_seconds": compile_seconds,
-        "seconds_per_step": median,
-        "particle_updates_per_s": n_particles / median,
-        "particle_updates_per_cpu_s": n_particles / cpu,
-        "pair_interactions_per_s": pairs / median,
-        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "neighbour_builds": builds,
+        "steps_per_build": steps / max(builds, 1),
+        "neighbour_build_seconds": build_seconds / max(builds, 1),
+        "neighbour_build_share": build_seconds / wall,
+        "neighbour_capacity": nbr.capacity,
+        "mean_listed_neighbours": listed / n_particles,
+        "pair_loops_per_step": loops,
+        "pair_interactions_per_s": listed * loops / parts["fixed_list_step_seconds"],
+        **parts,
+        "peak_rss_mib": peak,
+        "baseline_rss_mib": baseline,
+        "bytes_per_particle": (peak - baseline) * 2**20 / n_particles,
         "jax_version": jax.__version__,
         "device": str(jax.devices()[0]),
         "cpu_count": os.cpu_count(),
     }
 
 
+def markdown_table(rows: list[dict]) -> str:
+    head = (
+        "| scheme | N | dtype | s / step | updates / s | per CPU-s | steps / build | "
+        "build share | density | field | force + induction | integration | "
+        "pairs / s | KiB / particle |\n" + "|---" * 14 + "|"
+    )
+    lines = [head]
+    for r in rows:
+        lines.append(
+            f"| {r['scheme']} | {r['n']}^3 | {r['dtype']} | {r['seconds_per_step']:.3f} | "
+            f"{r['particle_updates_per_s']:,.0f} | "
+            f"{r['particle_updates_per_cpu_s']:,.0f} | "
+            f"{r['steps_per_build']:.1f} | {100 * r['neighbour_build_share']:.0f}% | "
+            f"{r['density_seconds']:.3f} | {r['field_seconds']:.3f} | "
+            f"{r['force_induction_seconds']:.3f} | {r['integration_seconds']:.3f} | "
+            f"{r['pair_interactions_per_s']:.2e} | {r['bytes_per_particle'] / 1024:.2f} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--n", type=int, nargs="+", default=[32, 64])
-    parser.add_argument("--dtype", nargs="+", default=["float32", "float64"])
-    parser.add_argument("--steps", type=int, default=10)
-    parser.add_argument("--kernel", default="cubic")
-    parser.add_argument("--problem", default="sound-wave")
+    parser.add_argument("--problem", default="orszag-tang")
     parser.add_argument(
         "--scheme",
-        default="hydro",
+        nargs="+",
+        default=["vector-potential"],
         choices=["hydro", "vector-potential", "direct-induction"],
     )
-    parser.add_argument("--json", help="write the results to this file")
+    parser.add_argument("--n", type=int, nargs="+", default=[32, 64])
+    parser.add_argument("--dtype", nargs="+", default=["float32", "float64"])
+    parser.add_argument("--steps", type=int, default=50)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="problem option"
+    )
+    parser.add_argument("--json", help="write the results as a JSON list")
+    parser.add_argument("--csv", help="write the results as CSV")
+    parser.add_argument("--markdown", action="store_true", help="print the README table")
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    options = dict(item.split("=", 1) for item in args.set)
     if args.one:
-        print(
-            json.dumps(
-                measure(
-                    args.n[0],
-                    args.dtype[0],
-                    args.steps,
-                    args.kernel,
-                    args.problem,
-                    args.scheme,
-                )
-            )
+        row = measure(
+            args.problem,
+            args.scheme[0],
+            args.n[0],
+            args.dtype[0],
+            args.steps,
+            args.repeats,
+            options,
         )
+        print(json.dumps(row))
         return 0
     results = []
-    for n in args.n:
-        for dtype in args.dtype:
-            cmd = [
-                sys.executable,
-                "-m",
-                "benchmarks.step",
-                "--one",
-                "--n",
-                str(n),
-                "--dtype",
-                dtype,
-                "--steps",
-                str(args.steps),
-                "--kernel",
-                args.kernel,
-                "--problem",
-                args.problem,
-                "--scheme",
-                args.scheme,
-            ]
-            env = {**os.environ, "JAX_ENABLE_X64": "1" if dtype == "float64" else "0"}
-            out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
-            row = json.loads(out.stdout.strip().splitlines()[-1])
-            results.append(row)
-            print(
-                f"n={n:4d}^3 {dtype}: build {row['neighbour_build_seconds']:.2f} s, "
-                f"compile {row['compile_seconds']:.1f} s, "
-                f"{row['seconds_per_step']:.3f} s/step, "
-                f"{row['particle_updates_per_s']:.3g} updates/s "
-                f"({row['particle_updates_per_cpu_s']:.3g}/CPU-s), "
-                f"{row['pair_interactions_per_s']:.3g} pairs/s, "
-                f"peak {row['peak_rss_mib']:.0f} MiB",
-                flush=True,
-            )
+    for scheme in args.scheme:
+        for n in args.n:
+            for dtype in args.dtype:
+                cmd = [
+                    sys.executable,
+                    "-m",
+                    "benchmarks.step",
+                    "--one",
+                    "--problem",
+                    args.problem,
+                    "--scheme",
+                    scheme,
+                    "--n",
+                    str(n),
+                    "--dtype",
+                    dtype,
+                    "--steps",
+                    str(args.steps),
+                    "--repeats",
+                    str(args.repeats),
+                    *[f"--set={item}" for item in args.set],
+                ]
+                env = {**os.environ, "JAX_ENABLE_X64": "1" if dtype == "float64" else "0"}
+                out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+                if out.returncode != 0:
+                    sys.stderr.write(out.stderr)
+                    raise SystemExit(f"benchmark failed: {' '.join(cmd)}")
+                row = json.loads(out.stdout.strip().splitlines()[-1])
+                results.append(row)
+                print(
+                    f"{scheme} n={n}^3 {dtype}: {row['seconds_per_step']:.3f} s/step, "
+                    f"{row['particle_updates_per_s']:.3g} updates/s "
+                    f"({row['particle_updates_per_cpu_s']:.3g}/CPU-s), "
+                    f"{row['neighbour_builds']} builds in {args.steps} steps "
+                    f"({100 * row['neighbour_build_share']:.0f}% of the time), "
+                    f"compile {row['compile_seconds']:.1f} s, "
+                    f"{row['bytes_per_particle'] / 1024:.2f} KiB/particle",
+                    flush=True,
+                )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(results[0]))
+            writer.writeheader()
+            writer.writerows(results)
+    if args.markdown:
+        print(markdown_table(results))
     return 0
 
 

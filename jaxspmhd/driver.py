@@ -9,6 +9,7 @@ snapshots already written.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as wallclock
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +56,12 @@ class NeighbourManager:
         self.build_seconds = 0.0
 
     def build(self, state: State) -> NeighbourList:
+        """A list for ``state`` with the manager's shapes. Shapes change (and the step
+        recompiles) only when the spilled pairs outgrow the flat list or exceed half a
+        pair per particle (then the rows grow to 15% above the longest one), so a
+        deforming flow settles on one shape after a few builds."""
         t0 = wallclock.perf_counter()
+        n = int(state.n_particles)
         while True:
             nbr = build_neighbour_list(
                 state.position,
@@ -65,11 +71,21 @@ class NeighbourManager:
                 self.skin,
                 self.capacity,
                 self.extra_capacity,
+                method=self.config.neighbour_search,
             )
+            spill = int(nbr.extra_pairs)
+            if self.capacity is None or spill > n // 2:
+                wide = int(math.ceil(1.15 * int(nbr.required_capacity) / 8) * 8)
+                if nbr.capacity < wide and spill > 0:
+                    self.capacity = wide
+                    continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
+                # Room for the spill to double (and at least one pair per particle).
                 self.extra_capacity = max(
-                    nbr.extra_capacity, grown_capacity(int(nbr.extra_pairs), 1024)
+                    nbr.extra_capacity,
+                    grown_capacity(2 * spill, 1024),
+                    grown_capacity(n, 1024),
                 )
                 if nbr.overflowed:
                     continue

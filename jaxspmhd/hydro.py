@@ -14,6 +14,16 @@ from .sph import pair_sum
 from .state import Config, Params
 
 
+class PairKernel(NamedTuple):
+    """Kernel quantities of a pair that the hydro loop has already evaluated, handed to
+    a scheme's induction term computed in the same loop."""
+
+    r_hat: jax.Array  # (3, K) dx / r
+    dw_a: jax.Array  # (K,) dW/dr at h_a
+    dw_b: jax.Array  # (K,) dW/dr at h_b
+    v_ab: jax.Array  # (3, K)
+
+
 class HydroRates(NamedTuple):
     acceleration: jax.Array  # (N, 3)
     energy_rate: jax.Array  # (N,) du/dt
@@ -21,6 +31,7 @@ class HydroRates(NamedTuple):
     signal_speed: jax.Array  # (N,) max over pairs of the timestep signal speed
     pressure: jax.Array  # (N,)
     sound_speed: jax.Array  # (N,)
+    extra: object = None  # sums of ``extra_term`` (fused induction loop)
 
 
 def hydro_rates(
@@ -36,6 +47,8 @@ def hydro_rates(
     viscosity_alpha,
     indices,
     magnetic_field=None,
+    extra_fields=None,
+    extra_term=None,
 ) -> HydroRates:
     """Accelerations and du/dt for every particle.
 
@@ -50,6 +63,10 @@ def hydro_rates(
                 + F_ab(h_b)/(Omega_b rho_b)] / 2,
     F = dW/dr, v_sig^u = sqrt(|P_a - P_b| / rho_ab) (Price 2008). Both are pairwise
     antisymmetric, so momentum and total energy are conserved to round-off in the sum.
+
+    ``extra_term(a, b, pair, PairKernel)`` (with its per-particle ``extra_fields``) is
+    summed in the same pair loop, so a magnetic scheme's induction equation costs no
+    loop of its own; its sums come back in ``HydroRates.extra``.
     """
     kernel = config.kernel
     p = eos.pressure(config, params, density, internal_energy)
@@ -70,13 +87,15 @@ def hydro_rates(
     }
     if magnetic:
         fields["B"] = magnetic_field
+    if extra_fields:
+        fields = {**extra_fields, **fields}
     beta = params.beta
     use_conductivity = config.conductivity and config.eos == "adiabatic"
 
     def term(a, b, pair):
-        r_hat = pair.dx / pair.r[:, None]
-        v_ab = a["v"][None, :] - b["v"]
-        vr = jnp.sum(v_ab * r_hat, axis=-1)
+        r_hat = pair.dx / pair.r
+        v_ab = a["v"][:, None] - b["v"]
+        vr = jnp.sum(v_ab * r_hat, axis=0)
         approaching = vr < 0.0
         dw_a = kernel.radial_derivative(pair.r, a["h"])
         dw_b = kernel.radial_derivative(pair.r, b["h"])
@@ -88,15 +107,15 @@ def hydro_rates(
         )
         coeff_a = (a["p"] + q_a) / (a["omega"] * a["rho"] ** 2)
         coeff_b = (b["p"] + q_b) / (b["omega"] * b["rho"] ** 2)
-        force = -(b["m"] * (coeff_a * dw_a + coeff_b * dw_b))[:, None] * r_hat
+        force = -(b["m"] * (coeff_a * dw_a + coeff_b * dw_b)) * r_hat
         if magnetic:
             force = force + mhd.lorentz_pair_force(
                 a["B"],
                 b["B"],
                 b["m"] / (a["omega"] * a["rho"] ** 2),
                 b["m"] / (b["omega"] * b["rho"] ** 2),
-                dw_a[:, None] * r_hat,
-                dw_b[:, None] * r_hat,
+                dw_a * r_hat,
+                dw_b * r_hat,
                 params.divb_correction,
             )
         du = b["m"] * coeff_a * vr * dw_a
@@ -110,9 +129,12 @@ def hydro_rates(
             du = du + b["m"] * params.alpha_u * v_sig_u * (a["u"] - b["u"]) * mean_f
         div_v = b["m"] * vr * dw_a
         v_sig = jnp.maximum(a["c"], b["c"]) + beta * jnp.maximum(-vr, 0.0)
-        return (force, du, div_v), v_sig
+        extra = None
+        if extra_term is not None:
+            extra = extra_term(a, b, pair, PairKernel(r_hat, dw_a, dw_b, v_ab))
+        return (force, du, div_v, extra), v_sig
 
-    (acc, du, div_v), v_sig = pair_sum(
+    (acc, du, div_v, extra), v_sig = pair_sum(
         term,
         fields,
         indices,
@@ -125,7 +147,7 @@ def hydro_rates(
     v_sig = jnp.maximum(v_sig, c)
     if config.eos == "isothermal":
         du = jnp.zeros_like(du)
-    return HydroRates(acc, du, div_v, v_sig, p, c)
+    return HydroRates(acc, du, div_v, v_sig, p, c, extra)
 
 
 def viscosity_switch_rate(

@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from . import neighbours
+from . import eos, mhd, neighbours
 from .hydro import hydro_rates, viscosity_switch_rate
 from .neighbours import NeighbourList
 from .schemes import HYDRO
@@ -57,6 +57,23 @@ def viscosity_alpha(config: Config, params: Params, state: State):
     )
 
 
+def density_of(config: Config, state: State, nbr: NeighbourList, iterations=None):
+    """Density, h and Omega of ``state`` with the configuration's h solve (starting
+    from the state's h; ``iterations`` overrides the Newton count)."""
+    return solve_density(
+        config.kernel,
+        state.mass,
+        state.smoothing_length,
+        nbr,
+        config.box,
+        state.position,
+        h_fact=config.h_fact,
+        iterations=config.newton_iterations if iterations is None else iterations,
+        batch_size=config.batch_size,
+        reevaluate=config.reevaluate_density if iterations is None else True,
+    )
+
+
 def compute_rates(
     config: Config,
     params: Params,
@@ -67,18 +84,15 @@ def compute_rates(
 ) -> Rates:
     """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
     d alpha/dt and the induction rates."""
-    dens = solve_density(
-        config.kernel,
-        state.mass,
-        state.smoothing_length,
-        nbr,
-        config.box,
-        state.position,
-        h_fact=config.h_fact,
-        iterations=config.newton_iterations,
-        batch_size=config.batch_size,
-    )
+    dens = density_of(config, state, nbr)
     field = scheme.field(config, params, state, dens, nbr)
+    magnetic_field = field.force_field if scheme.magnetic and config.lorentz_force else None
+    # The fast speed (sound speed without the Lorentz force) sets c_h; computed here as
+    # in hydro_rates (XLA merges the two) so the induction fields exist before the loop.
+    fast = eos.sound_speed(config, params, dens.density, state.internal_energy)
+    if magnetic_field is not None:
+        fast = mhd.fast_speed(fast, magnetic_field, dens.density)
+    kernel = config.kernel
     hydro = hydro_rates(
         config,
         params,
@@ -91,9 +105,9 @@ def compute_rates(
         state.internal_energy,
         viscosity_alpha(config, params, state),
         nbr,
-        magnetic_field=field.force_field
-        if scheme.magnetic and config.lorentz_force
-        else None,
+        magnetic_field=magnetic_field,
+        extra_fields=scheme.induction_fields(config, params, state, dens, field, fast),
+        extra_term=lambda a, b, pair, geom: scheme.induction_term(kernel, a, b, pair, geom),
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
@@ -109,13 +123,13 @@ def compute_rates(
         )
     else:
         alpha_rate = jnp.zeros_like(state.viscosity_alpha)
-    induction = scheme.rates(
+    induction = scheme.induction_rates(
         config,
         params,
         state,
         dens,
-        nbr,
         field,
+        hydro.extra,
         hydro.velocity_divergence,
         hydro.sound_speed,
     )
@@ -132,7 +146,7 @@ def compute_rates(
         induction.magnetic_rate,
         induction.cleaning_rate,
         field.force_field,
-        field.divergence,
+        induction.divergence,
     )
 
 
@@ -207,6 +221,21 @@ def make_step(
     kinematic = config.prescribed_velocity
 
     def step(state: State, params: Params, nbr: NeighbourList, t_stop) -> StepResult:
+        """Checks first whether the drifted positions stay inside the list's skin (with
+        the old h), so a step the list cannot cover is refused before its rates are
+        computed; the exact check with the new h follows the step."""
+        dt = jnp.minimum(state.dt, t_stop - state.time)
+        drift = state.velocity + 0.5 * dt * state.acceleration
+        if kinematic is not None:
+            drift = state.velocity
+        x_guess = box.wrap(state.position + dt * drift)
+        likely = neighbours.is_valid(nbr, x_guess, state.smoothing_length, box, support)
+        refused = StepResult(state, jnp.asarray(False), jnp.asarray(True))
+        return lax.cond(
+            likely, lambda s: full_step(s, params, nbr, t_stop), lambda s: refused, state
+        )
+
+    def full_step(state: State, params: Params, nbr: NeighbourList, t_stop) -> StepResult:
         dt = jnp.minimum(state.dt, t_stop - state.time)
         lands = state.dt >= t_stop - state.time
         t_new = jnp.where(lands, t_stop, state.time + dt)

@@ -42,11 +42,12 @@ class Kernel:
         return -self.sigma / h**4 * (3.0 * self.shape(q) + q * self.shape_derivative(q))
 
     def gradient(self, dx, r, h):
-        """grad_a W_ab = dW/dr * dx / r for dx = x_a - x_b (shape (..., 3)).
+        """grad_a W_ab = dW/dr * dx / r for dx = x_a - x_b stored component first,
+        shape (3, K) (the layout of the pair sums), r of shape (K,).
 
         ``r`` must be non-zero where the result is used (callers pass a safe r).
         """
-        return (self.radial_derivative(r, h) / r)[..., None] * dx
+        return (self.radial_derivative(r, h) / r) * dx
 
 
 @dataclass(frozen=True)

@@ -23,24 +23,21 @@ def lorentz_pair_force(b_a, b_b, coeff_a, coeff_b, grad_a, grad_b, divb_correcti
     """Pair contributions m_b [...] to dv_a/dt from the magnetic stress.
 
     Args:
-      b_a: (3,) field of particle a; b_b: (K, 3) of its neighbours.
+      b_a: (3,) field of particle a; b_b: (3, K) of its neighbours.
       coeff_a, coeff_b: m_b / (Omega_a rho_a^2) and m_b / (Omega_b rho_b^2), shape (K,).
-      grad_a, grad_b: grad_a W_ab(h_a) and grad_a W_ab(h_b), shape (K, 3).
+      grad_a, grad_b: grad_a W_ab(h_a) and grad_a W_ab(h_b), shape (3, K).
       divb_correction: weight of the -B_a (div B)_a term (1: full Borve subtraction).
     Returns:
-      (K, 3): sum over b gives (1/rho) d M^ij / dx^j - B^i (div B)/rho at particle a.
+      (3, K): sum over b gives (1/rho) d M^ij / dx^j - B^i (div B)/rho at particle a.
     """
     # M . g = B (B . g) - |B|^2 g / 2, without forming the 3 x 3 tensors.
-    ba_g = jnp.sum(b_a[None, :] * grad_a, axis=-1)
-    bb_g = jnp.sum(b_b * grad_b, axis=-1)
-    force = coeff_a[:, None] * (
-        b_a[None, :] * ba_g[:, None] - 0.5 * jnp.sum(b_a * b_a) * grad_a
-    )
-    force = force + coeff_b[:, None] * (
-        b_b * bb_g[:, None] - 0.5 * jnp.sum(b_b * b_b, axis=-1)[:, None] * grad_b
-    )
+    b_a = b_a[:, None]
+    ba_g = jnp.sum(b_a * grad_a, axis=0)
+    bb_g = jnp.sum(b_b * grad_b, axis=0)
+    force = coeff_a * (b_a * ba_g - 0.5 * jnp.sum(b_a * b_a) * grad_a)
+    force = force + coeff_b * (b_b * bb_g - 0.5 * jnp.sum(b_b * b_b, axis=0) * grad_b)
     div_terms = coeff_a * ba_g + coeff_b * bb_g
-    return force - divb_correction * div_terms[:, None] * b_a[None, :]
+    return force - divb_correction * div_terms * b_a
 
 
 def fast_speed(sound_speed, magnetic_field, density):

@@ -1,4 +1,5 @@
-"""Fixed-capacity neighbour lists as a padded (N, K) matrix, built on the host.
+"""Fixed-capacity neighbour lists as a padded (N, K) matrix, built on the host
+(a numba cell list by default, scipy's cKDTree on request).
 
 The list holds, for every particle a, the particles b with
 ``|r_ab| < max(R_a, R_b)`` where ``R = support * h * (1 + skin)`` at build time
@@ -10,8 +11,9 @@ The list stays valid while, for every particle a,
 d_a its displacement since the build and d_max the largest one: a pair that interacts now
 (|r_ab| < support * h_a, say) had |r_ab| < support * h_a + d_a + d_b <= support * h_build,a
 + skin_a at build time, so it is listed.
-:func:`is_valid` checks this inside the jitted step. Building uses scipy's cKDTree
-(C++, multi-threaded queries), which measured far faster than a jitted cell list on CPU.
+:func:`is_valid` checks this inside the jitted step. A jitted (XLA) cell list measured
+no faster than the tree on CPU (3.1 s against 3.2-4.1 s at 64^3); the numba cell list
+is several times faster (``benchmarks/``).
 Overflow of the capacity is detected at build time and reported in ``required_capacity``;
 the driver regrows and rebuilds, so no pair is ever dropped silently.
 """
@@ -27,6 +29,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .box import Box
+from .cell_search import cell_search
 
 
 @jax.tree_util.register_dataclass
@@ -163,6 +166,7 @@ def build_neighbour_list(
     skin: float = 0.2,
     capacity: int | None = None,
     extra_capacity: int | None = None,
+    method: str = "cells",
 ) -> NeighbourList:
     """Build the padded neighbour matrix on the host.
 
@@ -177,35 +181,23 @@ def build_neighbour_list(
       extra_capacity: E, the length of the flat list of pairs beyond K; default the
         number found plus headroom. If more pairs than E spill over, the list has
         ``overflowed`` True and must not be used: build again with a larger E.
+      method: ``"cells"`` (numba cell list, :mod:`jaxspmhd.cell_search`; fastest for
+        near-uniform sets) or ``"tree"`` (scipy cKDTree; for strongly clustered sets).
     """
     x = np.asarray(position, dtype=np.float64)
     h = np.asarray(smoothing_length, dtype=np.float64)
     n = x.shape[0]
     radius = support * h * (1.0 + skin)
     coords, boxsize = _tree_coordinates(x, box, float(radius.max()))
-    tree = cKDTree(coords, boxsize=boxsize)
-    gather, rows, cols = _gather_matrix(tree, coords, radius)
-    gather_counts = (gather < n).sum(axis=1)
-    # Scatter partners (rows, cols), grouped by row, ranked after the gather entries.
-    order = np.argsort(rows, kind="stable")
-    rows, cols = rows[order], cols[order]
-    scatter_counts = np.bincount(rows, minlength=n)
-    first = np.concatenate([[0], np.cumsum(scatter_counts)[:-1]]).astype(np.int64)
-    slot = gather_counts[rows] + np.arange(len(rows)) - first[rows]
-    counts = gather_counts + scatter_counts
+    if method == "cells":
+        counts, matrix, extra_a, extra_b = cell_search(
+            coords, boxsize, box.periodic, radius, capacity, row_capacity
+        )
+    elif method == "tree":
+        counts, matrix, extra_a, extra_b = _tree_rows(coords, boxsize, radius, capacity)
+    else:
+        raise ValueError(f"unknown neighbour search {method!r}; valid: cells, tree")
     required = int(counts.max()) if n else 0
-    if capacity is None:
-        capacity = row_capacity(counts)
-    matrix = np.full((n, capacity), n, dtype=np.int32)
-    width = min(capacity, gather.shape[1])
-    matrix[:, :width] = gather[:, :width]
-    fits = slot < capacity
-    matrix[rows[fits], slot[fits]] = cols[fits]
-    matrix.sort(axis=1)  # ascending ids: better gather locality, padding last
-    # Everything beyond K spills into the flat list.
-    g_rows, g_slot = np.nonzero(gather[:, width:] < n)
-    extra_a = np.concatenate([g_rows, rows[~fits]]).astype(np.int32)
-    extra_b = np.concatenate([gather[g_rows, width + g_slot], cols[~fits]]).astype(np.int32)
     n_extra = len(extra_a)
     if extra_capacity is None:
         extra_capacity = grown_capacity(n_extra, multiple=1024) if n_extra else 0
@@ -226,6 +218,34 @@ def build_neighbour_list(
         required_capacity=jnp.asarray(required, dtype=jnp.int32),
         extra_pairs=jnp.asarray(n_extra, dtype=jnp.int32),
     )
+
+
+def _tree_rows(coords, boxsize, radius, capacity):
+    """Tree search: (counts, padded matrix, overflow rows, overflow cols)."""
+    n = len(radius)
+    tree = cKDTree(coords, boxsize=boxsize)
+    gather, rows, cols = _gather_matrix(tree, coords, radius)
+    gather_counts = (gather < n).sum(axis=1)
+    # Scatter partners (rows, cols), grouped by row, ranked after the gather entries.
+    order = np.argsort(rows, kind="stable")
+    rows, cols = rows[order], cols[order]
+    scatter_counts = np.bincount(rows, minlength=n)
+    first = np.concatenate([[0], np.cumsum(scatter_counts)[:-1]]).astype(np.int64)
+    slot = gather_counts[rows] + np.arange(len(rows)) - first[rows]
+    counts = gather_counts + scatter_counts
+    if capacity is None:
+        capacity = row_capacity(counts)
+    matrix = np.full((n, capacity), n, dtype=np.int32)
+    width = min(capacity, gather.shape[1])
+    matrix[:, :width] = gather[:, :width]
+    fits = slot < capacity
+    matrix[rows[fits], slot[fits]] = cols[fits]
+    matrix.sort(axis=1)  # ascending ids: better gather locality, padding last
+    # Everything beyond K spills into the flat list.
+    g_rows, g_slot = np.nonzero(gather[:, width:] < n)
+    extra_a = np.concatenate([g_rows, rows[~fits]]).astype(np.int32)
+    extra_b = np.concatenate([gather[g_rows, width + g_slot], cols[~fits]]).astype(np.int32)
+    return counts, matrix, extra_a, extra_b
 
 
 def row_capacity(counts: np.ndarray, spill_cost: float = 3.0) -> int:

@@ -13,6 +13,12 @@ off for the vector potential, ``resistivity``) in the form of Price et al. (2018
 ``resistivity_switch``, alpha_B = alpha_b min(h |grad B| / |B|, 1) (Tricco & Price
 2013, MNRAS 436, 2810).
 
+Interface (one step = density loop, the scheme's field loops, one force loop):
+``field`` gives the B of the force (the vector potential's curl and smoothing loops);
+``induction_fields`` and ``induction_term`` are summed inside the hydro force loop
+(:func:`jaxspmhd.hydro.hydro_rates`), and ``induction_rates`` turns those sums into
+dB/dt (dA/dt), the cleaning rate, the resistive heating and div B.
+
 Pair differences use ``q_ab = q_a - q_b`` and ``grad_a W_ab``. The paper writes Eq. 5 and
 7 with the opposite sign of the kernel-gradient term (its ``A_ab d_i W_ab`` is
 ``-(A_a - A_b) . grad_a W_ab``); both read the same in the continuum (Eq. 4 and div A),
@@ -29,13 +35,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .sph import kernel_smooth, pair_sum
+from .sph import pair_sum
 
 
 class MagneticField(NamedTuple):
     force_field: jax.Array  # (N, 3) B in the Lorentz force (smoothed for VP)
     raw_field: jax.Array  # (N, 3) B before smoothing
-    divergence: jax.Array  # (N,) div B of the raw field
+    divergence: jax.Array | None  # (N,) div B of the raw field (None: from the rates)
     resistivity_alpha: jax.Array  # (N,) alpha_B of the artificial resistivity
 
 
@@ -43,6 +49,16 @@ class InductionRates(NamedTuple):
     magnetic_rate: jax.Array  # (N, 3)
     cleaning_rate: jax.Array  # (N,)
     heating: jax.Array  # (N,) du/dt from the artificial resistivity
+    divergence: jax.Array  # (N,) div B of the raw field
+
+
+def _geometry_fields(state, dens):
+    return {
+        "m": state.mass,
+        "h": dens.smoothing_length,
+        "rho": dens.density,
+        "omega": dens.omega,
+    }
 
 
 @dataclass(frozen=True)
@@ -59,63 +75,74 @@ class Hydro:
         scalar = jnp.zeros_like(state.cleaning)
         return MagneticField(zeros, zeros, scalar, scalar)
 
-    def rates(self, config, params, state, dens, nbr, field, velocity_divergence, fast):
+    def induction_fields(self, config, params, state, dens, field, fast):
+        return {}
+
+    def induction_term(self, kernel, a, b, pair, geom):
+        return None
+
+    def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
         scalar = jnp.zeros_like(state.cleaning)
-        return InductionRates(jnp.zeros_like(state.magnetic), scalar, scalar)
+        return InductionRates(jnp.zeros_like(state.magnetic), scalar, scalar, scalar)
 
     def cleaning_energy(self, state) -> float:
         return 0.0
 
 
-def _geometry_fields(state, dens):
-    return {
-        "m": state.mass,
-        "h": dens.smoothing_length,
-        "rho": dens.density,
-        "omega": dens.omega,
-    }
+def _safe_norm(v, axis=-1):
+    """|v| along ``axis`` with a finite derivative at v = 0."""
+    s = jnp.sum(v * v, axis=axis)
+    positive = s > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, s, 1.0)), 0.0)
 
 
-def field_derivatives(config, params, state, dens, nbr, b, switch: bool):
-    """div B and the resistivity coefficient of the field ``b`` (N, 3).
+def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: bool):
+    """One loop over the pairs for the field ``b`` (N, 3): the kernel average of paper
+    Eq. 10 (``smooth``: Q_a = sum_b Q_b W_ab / sum_b W_ab over b and a itself, W at
+    h_a), div B, and the artificial-resistivity coefficient.
 
-    Difference forms (Price 2012, Eq. 80): (d_j B_i)_a = -(1/(Omega_a rho_a))
-    sum_b m_b (B_a - B_b)_i d_j W_ab(h_a); div B is its trace. With ``switch`` the full
-    tensor gives alpha_B = alpha_b min(h |grad B| / |B|, 1), |grad B| the Frobenius norm
-    (Tricco & Price 2013, Eq. 42); otherwise alpha_B = alpha_b everywhere."""
+    Derivatives in the difference form (Price 2012, Eq. 80): (d_j B_i)_a =
+    -(1/(Omega_a rho_a)) sum_b m_b (B_a - B_b)_i d_j W_ab(h_a); div B is its trace. With
+    ``switch`` the full tensor gives alpha_B = alpha_b min(h |grad B| / |B|, 1), |grad B|
+    the Frobenius norm (Tricco & Price 2013, Eq. 42); otherwise alpha_B = alpha_b.
+    Returns (smoothed or unchanged B, div B, alpha_B)."""
     kernel = config.kernel
     fields = {**_geometry_fields(state, dens), "B": b}
 
     def term(a, b_, pair):
         grad = kernel.gradient(pair.dx, pair.r, a["h"])
-        b_ab = a["B"][None, :] - b_["B"]
+        b_ab = a["B"][:, None] - b_["B"]
         if switch:
-            return b_["m"][:, None, None] * b_ab[:, :, None] * grad[:, None, :]
-        return b_["m"] * jnp.sum(b_ab * grad, axis=-1)
+            deriv = b_["m"] * b_ab[:, None, :] * grad[None, :, :]
+        else:
+            deriv = b_["m"] * jnp.sum(b_ab * grad, axis=0)
+        if not smooth:
+            return deriv, None
+        w = kernel.value(pair.r, a["h"])
+        return deriv, (w * b_["B"], w)
 
-    total = pair_sum(
+    deriv, average = pair_sum(
         term, fields, nbr, config.box, state.position, batch_size=config.batch_size
     )
     norm = dens.omega * dens.density
+    force_field = b
+    if smooth:
+        weighted, weights = average
+        h = dens.smoothing_length
+        w_self = kernel.value(jnp.zeros_like(h), h)
+        force_field = (weighted + w_self[:, None] * b) / (weights + w_self)[:, None]
     alpha_b = jnp.broadcast_to(params.alpha_b, norm.shape).astype(norm.dtype)
     if not switch:
-        return -total / norm, alpha_b
-    tensor = -total / norm[:, None, None]
+        return force_field, -deriv / norm, alpha_b
+    tensor = -deriv / norm[:, None, None]
     divergence = jnp.trace(tensor, axis1=1, axis2=2)
     grad_norm = jnp.sqrt(jnp.sum(tensor**2, axis=(1, 2)))
     b_abs = jnp.sqrt(jnp.sum(b**2, axis=-1))
     ratio = dens.smoothing_length * grad_norm / jnp.maximum(b_abs, 1e-30)
-    return divergence, alpha_b * jnp.minimum(ratio, 1.0)
+    return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
 
 
-def _safe_norm(v):
-    """|v| along the last axis with a finite derivative at v = 0."""
-    s = jnp.sum(v * v, axis=-1)
-    positive = s > 0
-    return jnp.where(positive, jnp.sqrt(jnp.where(positive, s, 1.0)), 0.0)
-
-
-def resistive_pair(kernel, a, b, pair, quantity):
+def resistive_pair(a, b, geom, quantity):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
     c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
@@ -123,16 +150,20 @@ def resistive_pair(kernel, a, b, pair, quantity):
     and v_sig,B = |v_ab x r_ab_hat| (so the resistivity is second order in smooth
     flows). For Q = B the magnetic energy lost equals the heat gained pair by pair.
     Returns (sum terms for Q without rho_a, heating)."""
-    r_hat = pair.dx / pair.r[:, None]
-    v_ab = a["v"][None, :] - b["v"]
-    v_sig = _safe_norm(jnp.cross(v_ab, r_hat))
+    v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
     alpha = 0.5 * (a["alpha_b"] + b["alpha_b"])
-    f_a = kernel.radial_derivative(pair.r, a["h"]) / (a["omega"] * a["rho"] ** 2)
-    f_b = kernel.radial_derivative(pair.r, b["h"]) / (b["omega"] * b["rho"] ** 2)
+    f_a = geom.dw_a / (a["omega"] * a["rho"] ** 2)
+    f_b = geom.dw_b / (b["omega"] * b["rho"] ** 2)
     coeff = 0.5 * b["m"] * alpha * v_sig * (f_a + f_b)
-    b_ab = a["Bres"][None, :] - b["Bres"]
-    q_ab = a[quantity][None, :] - b[quantity]
-    return coeff[:, None] * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=-1)
+    b_ab = a["Bres"][:, None] - b["Bres"]
+    q_ab = a[quantity][:, None] - b[quantity]
+    return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0)
+
+
+def _resistive_fields(scheme, field):
+    if not scheme.resistivity:
+        return {}
+    return {"Bres": field.force_field, "alpha_b": field.resistivity_alpha}
 
 
 @dataclass(frozen=True)
@@ -143,7 +174,8 @@ class DirectInduction:
     dw/dt = -c_h div B - w (div v) / 2 - w c_h sigma / h (Tricco, Price & Bate 2016,
     Eq. 13 with sigma = cleaning_damping), c_h = cleaning_speed x fast speed.
     grad psi uses the symmetric form conjugate to the difference div B (Tricco & Price
-    2012, Eq. 34), so cleaning conserves energy with E_psi = sum m w^2 / (2 rho)."""
+    2012, Eq. 34), so cleaning conserves energy with E_psi = sum m w^2 / (2 rho).
+    div B and the induction terms share the force loop."""
 
     name: str = "direct-induction"
     resistivity: bool = True
@@ -156,16 +188,13 @@ class DirectInduction:
 
     def field(self, config, params, state, dens, nbr):
         b = state.magnetic
-        div, alpha_b = field_derivatives(
-            config,
-            params,
-            state,
-            dens,
-            nbr,
-            b,
-            self.resistivity and self.resistivity_switch,
-        )
-        return MagneticField(b, b, div, alpha_b)
+        if self.resistivity and self.resistivity_switch:
+            _, div, alpha_b = field_loop(
+                config, params, state, dens, nbr, b, smooth=False, switch=True
+            )
+            return MagneticField(b, b, div, alpha_b)
+        alpha_b = jnp.broadcast_to(params.alpha_b, state.cleaning.shape)
+        return MagneticField(b, b, None, alpha_b.astype(state.cleaning.dtype))
 
     def cleaning_energy(self, state) -> float:
         """E_psi = sum m w^2 / (2 rho), w = psi / c_h (Tricco, Price & Bate 2016)."""
@@ -173,55 +202,42 @@ class DirectInduction:
         w = np.asarray(state.cleaning, dtype=np.float64)
         return float(np.sum(m * w**2 / (2.0 * np.asarray(state.density, np.float64))))
 
-    def rates(self, config, params, state, dens, nbr, field, velocity_divergence, fast):
-        kernel = config.kernel
-        c_h = params.cleaning_speed * fast
-        psi = c_h * state.cleaning
-        fields = {
-            **_geometry_fields(state, dens),
-            "B": state.magnetic,
-            "v": state.velocity,
-            "psi": psi,
-        }
-        resistive = self.resistivity
-        if resistive:
-            fields["Bres"] = state.magnetic
-            fields["alpha_b"] = field.resistivity_alpha
+    def induction_fields(self, config, params, state, dens, field, fast):
+        psi = params.cleaning_speed * fast * state.cleaning
+        return {"B": state.magnetic, "psi": psi, **_resistive_fields(self, field)}
 
-        def term(a, b, pair):
-            r_hat = pair.dx / pair.r[:, None]
-            grad_a = kernel.radial_derivative(pair.r, a["h"])[:, None] * r_hat
-            grad_b = kernel.radial_derivative(pair.r, b["h"])[:, None] * r_hat
-            v_ab = a["v"][None, :] - b["v"]
-            b_dot = jnp.sum(a["B"][None, :] * grad_a, axis=-1)
-            v_dot = jnp.sum(v_ab * grad_a, axis=-1)
-            induction = b["m"][:, None] * (
-                v_ab * b_dot[:, None] - a["B"][None, :] * v_dot[:, None]
-            )
-            psi_grad = b["m"][:, None] * (
-                (a["psi"] / (a["omega"] * a["rho"] ** 2)) * grad_a
-                + (b["psi"] / (b["omega"] * b["rho"] ** 2))[:, None] * grad_b
-            )
-            if resistive:
-                return induction, psi_grad, *resistive_pair(kernel, a, b, pair, "B")
-            return induction, psi_grad
-
-        sums = pair_sum(
-            term, fields, nbr, config.box, state.position, batch_size=config.batch_size
+    def induction_term(self, kernel, a, b, pair, geom):
+        grad_a = geom.dw_a * geom.r_hat
+        grad_b = geom.dw_b * geom.r_hat
+        b_a = a["B"][:, None]
+        b_ab = b_a - b["B"]
+        b_dot = jnp.sum(b_a * grad_a, axis=0)
+        v_dot = jnp.sum(geom.v_ab * grad_a, axis=0)
+        induction = b["m"] * (geom.v_ab * b_dot - b_a * v_dot)
+        psi_grad = b["m"] * (
+            (a["psi"] / (a["omega"] * a["rho"] ** 2)) * grad_a
+            + (b["psi"] / (b["omega"] * b["rho"] ** 2)) * grad_b
         )
-        induction, psi_grad = sums[:2]
-        norm = (dens.omega * dens.density)[:, None]
-        db = -induction / norm - dens.density[:, None] * psi_grad
+        div = b["m"] * jnp.sum(b_ab * grad_a, axis=0)
+        resistive = resistive_pair(a, b, geom, "B") if self.resistivity else None
+        return induction, psi_grad, div, resistive
+
+    def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
+        induction, psi_grad, div, resistive = sums
+        norm = dens.omega * dens.density
+        db = -induction / norm[:, None] - dens.density[:, None] * psi_grad
         heating = jnp.zeros_like(state.cleaning)
-        if resistive:
-            db = db + dens.density[:, None] * sums[2]
-            heating = sums[3]
+        if resistive is not None:
+            db = db + dens.density[:, None] * resistive[0]
+            heating = resistive[1]
+        divergence = -div / norm if field.divergence is None else field.divergence
+        c_h = params.cleaning_speed * fast
         dw = (
-            -c_h * field.divergence
-            - 0.5 * state.cleaning * velocity_divergence
+            -c_h * divergence
+            - 0.5 * state.cleaning * div_v
             - params.cleaning_damping * c_h * state.cleaning / dens.smoothing_length
         )
-        return InductionRates(db, dw, heating)
+        return InductionRates(db, dw, heating, divergence)
 
 
 @dataclass(frozen=True)
@@ -234,7 +250,8 @@ class VectorPotential:
       plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12),
     dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
       c_h = cleaning_speed x fast speed, div A from Eq. 7,
-    B = curl A (SPH curl with Omega), smoothed with Eq. 10 for the force when ``smooth``.
+    B = curl A (SPH curl with Omega), smoothed with Eq. 10 for the force when ``smooth``
+    (one loop for the curl, one for the smoothing and div B).
     """
 
     name: str = "vector-potential"
@@ -254,8 +271,9 @@ class VectorPotential:
         total = np.asarray(vector_potential(x))
         return total - x @ np.asarray(self.linear_gradient).T, np.zeros(len(x))
 
-    def _difference(self, a, b, pair, gradient):
-        return a["A"][None, :] - b["A"] + pair.dx @ gradient.T
+    def _difference(self, a, b, dx, gradient):
+        """A_a - A_b (3, K) including the linear part G dx_ab."""
+        return a["A"][:, None] - b["A"] + gradient @ dx
 
     def field(self, config, params, state, dens, nbr):
         kernel = config.kernel
@@ -264,7 +282,8 @@ class VectorPotential:
 
         def term(a, b, pair):
             grad = kernel.gradient(pair.dx, pair.r, a["h"])
-            return b["m"][:, None] * jnp.cross(grad, self._difference(a, b, pair, gradient))
+            a_ab = self._difference(a, b, pair.dx, gradient)
+            return b["m"] * jnp.cross(grad, a_ab, axis=0)
 
         raw = (
             -pair_sum(
@@ -272,85 +291,62 @@ class VectorPotential:
             )
             / (dens.omega * dens.density)[:, None]
         )
-        div, alpha_b = field_derivatives(
+        force_field, div, alpha_b = field_loop(
             config,
             params,
             state,
             dens,
             nbr,
             raw,
-            self.resistivity and self.resistivity_switch,
+            smooth=self.smooth,
+            switch=self.resistivity and self.resistivity_switch,
         )
-        force_field = raw
-        if self.smooth:
-            force_field = kernel_smooth(
-                kernel,
-                raw,
-                dens.smoothing_length,
-                nbr,
-                config.box,
-                state.position,
-                batch_size=config.batch_size,
-            )
         return MagneticField(force_field, raw, div, alpha_b)
 
     def cleaning_energy(self, state) -> float:
         """The gauge scalar phi carries no energy."""
         return 0.0
 
-    def rates(self, config, params, state, dens, nbr, field, velocity_divergence, fast):
-        kernel = config.kernel
-        gradient = self._gradient(state.magnetic.dtype)
-        eta = jnp.broadcast_to(params.eta, dens.density.shape)
-        fields = {
-            **_geometry_fields(state, dens),
-            "A": state.magnetic,
-            "v": state.velocity,
-            "phi": state.cleaning,
-        }
-        galilean = self.galilean
-        if galilean:
+    def induction_fields(self, config, params, state, dens, field, fast):
+        fields = {"A": state.magnetic, "phi": state.cleaning}
+        if self.galilean:
             # -A_a . v_ab needs A itself, not a difference: the linear part G x_a enters
             # with the particle's (wrapped) position, a gauge choice that jumps by G L at
             # periodic faces (B is unaffected).
+            gradient = self._gradient(state.magnetic.dtype)
             fields["A_total"] = state.magnetic + state.position @ gradient.T
-        resistive = self.resistivity
-        if resistive:
-            # Diffusing the periodic part only is exact for the linear part G x.
-            fields["Bres"] = field.force_field
-            fields["alpha_b"] = field.resistivity_alpha
+        return {**fields, **_resistive_fields(self, field)}
 
-        def term(a, b, pair):
-            grad = kernel.gradient(pair.dx, pair.r, a["h"])
-            a_ab = self._difference(a, b, pair, gradient)
-            phi_ab = a["phi"] - b["phi"]
-            if galilean:
-                v_ab = a["v"][None, :] - b["v"]
-                advect = -jnp.sum(a["A_total"][None, :] * v_ab, axis=-1)
-            else:
-                advect = jnp.sum(a["v"][None, :] * a_ab, axis=-1)
-            rate = b["m"][:, None] * (advect - phi_ab)[:, None] * grad
-            div = b["m"] * jnp.sum(a_ab * grad, axis=-1)
-            rho_ab = 0.5 * (a["rho"] + b["rho"])
-            dw = kernel.radial_derivative(pair.r, a["h"])
-            lap = (b["m"] / rho_ab**2 * dw / pair.r)[:, None] * (a["A"][None, :] - b["A"])
-            if resistive:
-                return rate, div, lap, *resistive_pair(kernel, a, b, pair, "A")
-            return rate, div, lap
+    def induction_term(self, kernel, a, b, pair, geom):
+        gradient = self._gradient(pair.dx.dtype)
+        grad = geom.dw_a * geom.r_hat
+        a_ab = self._difference(a, b, pair.dx, gradient)
+        phi_ab = a["phi"] - b["phi"]
+        if self.galilean:
+            advect = -jnp.sum(a["A_total"][:, None] * geom.v_ab, axis=0)
+        else:
+            advect = jnp.sum(a["v"][:, None] * a_ab, axis=0)
+        rate = b["m"] * (advect - phi_ab) * grad
+        div = b["m"] * jnp.sum(a_ab * grad, axis=0)
+        rho_ab = 0.5 * (a["rho"] + b["rho"])
+        # Diffusion acts on the periodic part only: exact for the linear part G x.
+        lap = (b["m"] / rho_ab**2 * geom.dw_a / pair.r) * (a["A"][:, None] - b["A"])
+        resistive = resistive_pair(a, b, geom, "A") if self.resistivity else None
+        return rate, div, lap, resistive
 
-        sums = pair_sum(
-            term, fields, nbr, config.box, state.position, batch_size=config.batch_size
-        )
-        rate, div, lap = sums[:3]
+    def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
+        rate, div, lap, resistive = sums
+        gradient = self._gradient(state.magnetic.dtype)
+        eta = jnp.broadcast_to(params.eta, dens.density.shape)
         norm = dens.omega * dens.density
         div_a = -div / norm
         da = -rate / norm[:, None] + (2.0 * eta * dens.density)[:, None] * lap
         heating = jnp.zeros_like(state.cleaning)
-        if resistive:
+        if resistive is not None:
             # Heating from the B differences: the Ohmic loss of the same diffusion to
             # leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
-            da = da + dens.density[:, None] * sums[3]
-            heating = sums[4]
+            da = da + dens.density[:, None] * resistive[0]
+            heating = resistive[1]
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v.
         da = da - state.velocity @ gradient.T
@@ -358,9 +354,9 @@ class VectorPotential:
         dphi = (
             -(c_h**2) * div_a
             - params.cleaning_damping * c_h * state.cleaning / dens.smoothing_length
-            - 0.5 * velocity_divergence * state.cleaning
+            - 0.5 * div_v * state.cleaning
         )
-        return InductionRates(da, dphi, heating)
+        return InductionRates(da, dphi, heating, field.divergence)
 
 
 HYDRO = Hydro()

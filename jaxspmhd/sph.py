@@ -5,6 +5,13 @@ particle". Neighbours are a padded (N, K) matrix (sentinel N); rows are processe
 chunks of ``batch_size`` particles with ``lax.map`` (a scan over chunks, each chunk
 vectorised), which keeps the working set in cache and measured fastest on CPU.
 
+Layout: inside a pair term the neighbour axis K is last. Fields of the neighbours b are
+(K,) for scalars and (3, K) for vectors (gathered from component-first copies), the
+separation ``pair.dx`` is (3, K), the fields of particle a keep their own shapes ((3,)
+for vectors, so ``a["v"][:, None] - b["v"]`` is v_ab), and a term returns (..., K)
+arrays that are summed over K. With the short vector axis leading, every operation runs
+along K with unit stride (1.6-1.9x faster than (K, 3) in a measured curl loop).
+
 Sign conventions: ``dx = x_a - x_b`` (minimum image), ``grad_a W_ab = dW/dr dx / r``,
 ``q_ab = q_a - q_b``. Operators follow Price (2012, J. Comp. Phys. 231, 759), with
 ``Omega_a`` the grad-h term (the paper's ``f_a = 1 / Omega_a``).
@@ -30,7 +37,7 @@ DEFAULT_BATCH_SIZE = 2048
 class Pair(NamedTuple):
     """Geometry of the pairs of one particle a with its K listed neighbours b."""
 
-    dx: jax.Array  # (K, 3) x_a - x_b, minimum image
+    dx: jax.Array  # (3, K) x_a - x_b, minimum image
     r: jax.Array  # (K,) |dx|, clamped away from zero where unused
 
 
@@ -48,8 +55,8 @@ def pair_sum(
 
     Args:
       pair_term: function of the fields of particle a (a pytree of per-particle values),
-        the gathered fields of its K neighbours (leading axis K) and their geometry;
-        returns a pytree of (K, ...) pair contributions.
+        the gathered fields of its K neighbours (trailing axis K: (K,) or (3, K)) and
+        their geometry; returns a pytree of (..., K) pair contributions.
       particles: pytree of (N, ...) fields.
       neighbours: a :class:`NeighbourList` (padded rows plus the flat list of pairs
         beyond them) or a bare (N, K) id matrix padded with N.
@@ -76,16 +83,12 @@ def pair_sum(
         """Masked pair terms of particle a with the ids in ``row`` (K,)."""
         valid = row < n
         j = jnp.where(valid, row, 0)  # gathers clamp; masked below anyway
-        b = tree_map(lambda f: f[j], particles)
-        dx = box.minimum_image(x_a[None, :] - position[j])
-        r2 = jnp.where(valid, jnp.sum(dx * dx, axis=-1), 1.0)
+        b = tree_map(lambda f: jnp.moveaxis(f[j], 0, -1), particles)
+        dx = box.minimum_image(x_a[None, :] - position[j]).T
+        r2 = jnp.where(valid, jnp.sum(dx * dx, axis=0), 1.0)
         r = jnp.sqrt(jnp.maximum(r2, tiny))
         terms = pair_term(a, b, Pair(dx, r))
-
-        def mask(t):
-            return jnp.where(valid.reshape(valid.shape + (1,) * (t.ndim - 1)), t, 0.0)
-
-        return tree_map(mask, terms)
+        return tree_map(lambda t: jnp.where(valid, t, 0.0), terms)
 
     def reduce(terms, op):
         if with_max:
@@ -97,7 +100,7 @@ def pair_sum(
         a, x_a, row = args
         return reduce(
             pair_terms(a, x_a, row),
-            (lambda t: jnp.sum(t, axis=0), lambda t: jnp.max(t, axis=0)),
+            (lambda t: jnp.sum(t, axis=-1), lambda t: jnp.max(t, axis=-1)),
         )
 
     size = min(batch_size, n)
@@ -121,10 +124,10 @@ def pair_sum(
     )
 
     def seg_sum(t):
-        return jax.ops.segment_sum(t[:, 0], extra_rows, num_segments=n)
+        return jax.ops.segment_sum(t[..., 0], extra_rows, num_segments=n)
 
     def seg_max(t):
-        return jnp.maximum(0.0, jax.ops.segment_max(t[:, 0], extra_rows, num_segments=n))
+        return jnp.maximum(0.0, jax.ops.segment_max(t[..., 0], extra_rows, num_segments=n))
 
     spilled = reduce(extra, (seg_sum, seg_max))
     if with_max:
@@ -170,24 +173,34 @@ def solve_density(
     h_fact: float,
     iterations: int = 2,
     batch_size: int = DEFAULT_BATCH_SIZE,
+    reevaluate: bool = True,
 ) -> Density:
     """Solve rho_a = sum_b m_b W(r_ab, h_a) together with h_a = h_fact (m_a/rho_a)^(1/3).
 
     Newton–Raphson on f(h) = rho_sum(h) - m (h_fact/h)^3 (Price 2012, Sect. 2.6), a fixed
     number of ``iterations`` under jit, each step limited to a factor 1.2 either way (the
-    neighbour-list check afterwards catches any h beyond what the list covers). Density and
-    Omega are then evaluated at the final h, so they are exactly consistent with it;
-    ``residual`` measures how far the pair (rho, h) is from the constraint.
+    neighbour-list check afterwards catches any h beyond what the list covers). With
+    ``reevaluate`` the density and Omega are then evaluated at the final h (one more
+    loop), so they are exactly consistent with it; without, the last Newton step's
+    density is carried to the new h by its first-order Taylor term,
+    rho(h') = rho(h) + (d rho / dh)(h' - h), and Omega uses d rho / dh at h: one loop per
+    iteration, the constraint met to O((h' - h)^2) (small when h starts from the
+    previous step's value). ``residual`` measures how far (rho, h) is from the
+    constraint.
     """
     h = smoothing_length_guess
+    rho = drho_dh = None
     for _ in range(iterations):
         rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
         rho_h = mass * (h_fact / h) ** 3
         f = rho - rho_h
         df = drho_dh + 3.0 * rho_h / h
-        h_new = h - f / jnp.where(df > 0, df, jnp.inf)
-        h = jnp.clip(h_new, h / 1.2, h * 1.2)
-    rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
+        h_new = jnp.clip(h - f / jnp.where(df > 0, df, jnp.inf), h / 1.2, h * 1.2)
+        if not reevaluate:
+            rho = rho + drho_dh * (h_new - h)
+        h = h_new
+    if reevaluate or iterations == 0:
+        rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
     omega = 1.0 + h / (3.0 * rho) * drho_dh
     rho_h = mass * (h_fact / h) ** 3
     return Density(rho, h, omega, jnp.abs(rho - rho_h) / rho_h)
@@ -198,7 +211,8 @@ def _operator(kernel, quantity_term, fields, indices, box, position, batch_size)
 
     def term(a, b, pair):
         grad_w = kernel.gradient(pair.dx, pair.r, a["h"])
-        return b["m"][:, None] * quantity_term(a["q"] - b["q"], grad_w)
+        q_ab = a["q"][..., None] - b["q"]
+        return b["m"] * quantity_term(q_ab, grad_w)
 
     total = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     return -total / (fields["omega"] * fields["rho"])[:, None]
@@ -221,7 +235,7 @@ def divergence(
     fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
 
     def dot(q_ab, grad_w):
-        return jnp.sum(q_ab * grad_w, axis=-1, keepdims=True)
+        return jnp.sum(q_ab * grad_w, axis=0, keepdims=True)
 
     return _operator(kernel, dot, fields, indices, box, position, batch_size)[:, 0]
 
@@ -244,7 +258,7 @@ def curl(
     fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
 
     def cross(q_ab, grad_w):
-        return jnp.cross(grad_w, q_ab)
+        return jnp.cross(grad_w, q_ab, axis=0)
 
     return _operator(kernel, cross, fields, indices, box, position, batch_size)
 
@@ -266,7 +280,7 @@ def gradient(
     fields = {"q": scalar, "m": mass, "h": h, "omega": omega, "rho": density}
 
     def scale(q_ab, grad_w):
-        return q_ab[:, None] * grad_w
+        return q_ab * grad_w
 
     return _operator(kernel, scale, fields, indices, box, position, batch_size)
 
@@ -294,7 +308,7 @@ def laplacian(
             kernel.radial_derivative(pair.r, a["h"])
             + kernel.radial_derivative(pair.r, b["h"])
         )
-        return (2.0 * b["m"] / b["rho"] * dw / pair.r)[:, None] * (a["q"] - b["q"])
+        return (2.0 * b["m"] / b["rho"] * dw / pair.r) * (a["q"][:, None] - b["q"])
 
     out = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     return out if vector else out[:, 0]
@@ -311,7 +325,7 @@ def kernel_smooth(
 
     def term(a, b, pair):
         w = kernel.value(pair.r, a["h"])
-        return w[:, None] * b["q"], w
+        return w * b["q"], w
 
     weighted, norm = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     w_self = kernel.value(jnp.zeros_like(h), h)

@@ -115,6 +115,10 @@ class Config:
     external_acceleration: optional ``g(position, time, params) -> (N, 3)``.
     prescribed_velocity: optional ``v(position, time, params) -> (N, 3)`` (kinematic
       mode: velocities are imposed, hydrodynamic accelerations are not applied).
+    neighbour_search: ``"cells"`` (numba cell list) or ``"tree"`` (cKDTree, for strongly
+      clustered particles).
+    newton_iterations, reevaluate_density: the h solve (see ``sph.solve_density``:
+      iterations + 1 density loops, or iterations loops without the re-evaluation).
     hydro_forces, lorentz_force: switch the pressure/viscous and the magnetic forces
       (``lorentz_force=False`` with hydro on evolves the field passively in the flow).
     """
@@ -124,6 +128,7 @@ class Config:
     h_fact: float = 1.2
     eos: str = "adiabatic"
     newton_iterations: int = 2
+    reevaluate_density: bool = True
     viscosity_switch: bool = False
     conductivity: bool = True
     hydro_forces: bool = True
@@ -132,6 +137,7 @@ class Config:
     prescribed_velocity: Callable | None = field(default=None, compare=True)
     batch_size: int = 2048
     skin: float = 0.2
+    neighbour_search: str = "cells"
 
     def __post_init__(self):
         if self.eos not in EOS_KINDS:
@@ -142,6 +148,10 @@ class Config:
             raise ValueError("newton_iterations must be >= 0")
         if self.skin <= 0:
             raise ValueError(f"skin must be > 0, got {self.skin}")
+        if self.neighbour_search not in ("cells", "tree"):
+            raise ValueError(
+                f"unknown neighbour_search {self.neighbour_search!r}; valid: cells, tree"
+            )
 
     def replace(self, **changes) -> Config:
         return dataclasses.replace(self, **changes)

@@ -45,7 +45,7 @@ def test_gradient_is_radial_derivative_along_separation(name):
     kernel = get_kernel(name)
     dx = jnp.asarray([[0.3, -0.4, 0.5], [0.0, 0.0, 1.1]])
     r = jnp.linalg.norm(dx, axis=-1)
-    grad = kernel.gradient(dx, r, 1.0)
+    grad = kernel.gradient(dx.T, r, 1.0).T  # pair sums store vectors as (3, K)
     # Finite differences of W(|x|) in each Cartesian direction.
     eps = 1e-6
     for axis in range(3):

@@ -347,13 +347,14 @@ def test_lorentz_pair_force_equals_stress_tensor_divergence_form():
     b_a, b_b = jnp.asarray(rng.normal(size=3)), jnp.asarray(rng.normal(size=(5, 3)))
     ca, cb = jnp.asarray(rng.random(5)), jnp.asarray(rng.random(5))
     ga, gb = jnp.asarray(rng.normal(size=(5, 3))), jnp.asarray(rng.normal(size=(5, 3)))
-    got = lorentz_pair_force(b_a, b_b, ca, cb, ga, gb, 0.0)
+    # Pair sums store neighbour vectors component first, (3, K).
+    got = lorentz_pair_force(b_a, b_b.T, ca, cb, ga.T, gb.T, 0.0).T
     expected = ca[:, None] * jnp.einsum("ij,kj->ki", stress_tensor(b_a), ga) + cb[
         :, None
     ] * jnp.einsum("kij,kj->ki", stress_tensor(b_b), gb)
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     # The Borve term: -B_a times the symmetric div B estimate.
-    corrected = lorentz_pair_force(b_a, b_b, ca, cb, ga, gb, 1.0)
+    corrected = lorentz_pair_force(b_a, b_b.T, ca, cb, ga.T, gb.T, 1.0).T
     div = ca * (ga @ b_a) + cb * jnp.sum(b_b * gb, axis=-1)
     np.testing.assert_allclose(
         corrected, expected - div[:, None] * b_a[None, :], rtol=1e-12

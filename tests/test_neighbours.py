@@ -41,11 +41,17 @@ def straddling(rng, n=1500):
     return x, np.full(n, 0.04)
 
 
+METHODS = pytest.mark.parametrize("method", ["cells", "tree"])
+
+
+@METHODS
 @pytest.mark.parametrize("distribution", [uniform, clustered, straddling])
-def test_periodic_list_equals_brute_force(distribution):
+def test_periodic_list_equals_brute_force(distribution, method):
     x, h = distribution(np.random.default_rng(1))
     box = Box()
-    nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN)
+    nbr = build_neighbour_list(
+        jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN, method=method
+    )
     assert not nbr.overflowed
     expected = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
     got = listed_pairs(nbr)
@@ -55,30 +61,44 @@ def test_periodic_list_equals_brute_force(distribution):
     assert all(a != b for a, b in got)
 
 
-def test_mixed_periodicity_and_open_box():
+@METHODS
+def test_mixed_periodicity_and_open_box(method):
     rng = np.random.default_rng(2)
     x, h = uniform(rng, 1200)
     for periodic in [(True, False, True), (False, False, False)]:
         box = Box(periodic=periodic)
-        nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN)
+        nbr = build_neighbour_list(
+            jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN, method=method
+        )
         assert listed_pairs(nbr) == brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
 
 
-def test_rows_are_sorted_and_padded_with_sentinel():
+@METHODS
+def test_rows_are_sorted_and_padded_with_sentinel(method):
     x, h = uniform(np.random.default_rng(3), 500)
-    nbr = build_neighbour_list(jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN)
+    nbr = build_neighbour_list(
+        jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN, method=method
+    )
     m = np.asarray(nbr.indices)
     assert np.all(np.diff(m, axis=1) >= 0)
     assert m.max() == len(x)  # sentinel present in padded slots
 
 
-def test_long_rows_spill_into_flat_list_and_regrow():
+@METHODS
+def test_long_rows_spill_into_flat_list_and_regrow(method):
     x, h = clustered(np.random.default_rng(4), 800)
     box = Box()
     expected = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
     # Short rows: most pairs spill over; too small a flat list is an overflow.
     small = build_neighbour_list(
-        jnp.asarray(x), jnp.asarray(h), box, SUPPORT, SKIN, capacity=8, extra_capacity=16
+        jnp.asarray(x),
+        jnp.asarray(h),
+        box,
+        SUPPORT,
+        SKIN,
+        capacity=8,
+        extra_capacity=16,
+        method=method,
     )
     assert small.overflowed and int(small.extra_pairs) > 16
     fitted = build_neighbour_list(
@@ -89,19 +109,30 @@ def test_long_rows_spill_into_flat_list_and_regrow():
         SKIN,
         capacity=8,
         extra_capacity=int(small.extra_pairs),
+        method=method,
     )
     assert not fitted.overflowed and listed_pairs(fitted) == expected
-    # The manager regrows the flat list and keeps the row capacity.
+    # The manager regrows a small flat list and keeps the rows while the spill stays
+    # below half a pair per particle; beyond that it widens the rows to 15% above the
+    # longest one. Either way no pair is lost.
     from jaxspmhd.problems.base import make_state
 
-    manager = NeighbourManager(Config(skin=SKIN), capacity=8, extra_capacity=16)
     state = make_state(
         x, np.zeros_like(x), np.ones(len(x)), np.ones(len(x)), h, dtype="float64"
     )
+    counts = np.sort(brute_count(x, h, box))
+    config = Config(skin=SKIN, neighbour_search=method)
+    k = int(counts[-len(x) // 20])  # about 5% of the rows spill, a few pairs each
+    manager = NeighbourManager(config, capacity=k, extra_capacity=16)
     nbr = manager.build(state)
-    assert not nbr.overflowed and nbr.capacity == 8
-    assert manager.extra_capacity >= int(nbr.extra_pairs)
+    assert int(nbr.extra_pairs) < len(x) // 2
+    assert not nbr.overflowed and nbr.capacity == k
+    assert manager.extra_capacity >= int(nbr.extra_pairs) > 16
     assert listed_pairs(nbr) == expected
+    manager = NeighbourManager(config, capacity=8, extra_capacity=16)
+    nbr = manager.build(state)
+    assert nbr.capacity == int(np.ceil(1.15 * counts[-1] / 8) * 8)
+    assert not nbr.overflowed and listed_pairs(nbr) == expected
 
 
 def brute_count(x, h, box):

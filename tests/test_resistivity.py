@@ -7,12 +7,11 @@ import pytest
 from jaxspmhd.box import Box
 from jaxspmhd.diagnostics import global_diagnostics
 from jaxspmhd.driver import Run
-from jaxspmhd.integrator import compute_rates
+from jaxspmhd.integrator import compute_rates, density_of
 from jaxspmhd.neighbours import build_neighbour_list
 from jaxspmhd.problems import build_setup
 from jaxspmhd.problems.base import Setup, make_state
 from jaxspmhd.schemes import DirectInduction, VectorPotential
-from jaxspmhd.sph import solve_density
 from jaxspmhd.state import Config, Params
 
 
@@ -102,16 +101,7 @@ def test_vector_potential_resistivity_balances_heating_to_leading_order():
 
 
 def density(config, state, nbr):
-    return solve_density(
-        config.kernel,
-        state.mass,
-        state.smoothing_length,
-        nbr,
-        config.box,
-        state.position,
-        h_fact=config.h_fact,
-        iterations=3,
-    )
+    return density_of(config, state, nbr, iterations=3)
 
 
 def switch_alpha(setup, state, scheme):

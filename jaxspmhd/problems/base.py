@@ -46,7 +46,9 @@ COMMON_OPTIONS: dict[str, Any] = {
     "kernel": "cubic",
     "h_fact": 0.0,  # 0: the kernel's default
     "newton_iterations": 2,
+    "reevaluate_density": True,
     "skin": 0.2,
+    "neighbour_search": "cells",
     "batch_size": 2048,
     "n_outputs": 4,
     "scheme": "hydro",
@@ -67,7 +69,9 @@ def make_config(options: dict[str, Any], **fixed) -> Config:
         kernel=kernel,
         h_fact=h_fact,
         newton_iterations=int(options["newton_iterations"]),
+        reevaluate_density=bool(options["reevaluate_density"]),
         skin=float(options["skin"]),
+        neighbour_search=str(options["neighbour_search"]),
         batch_size=int(options["batch_size"]),
         **fixed,
     )

@@ -30,6 +30,12 @@ DEFAULTS = {
     "kernel": "cubic",
     "scheme": "vector-potential",
     "viscosity_switch": True,
+    # One density loop per step (measured: the same energy drift and density to 0.27%
+    # as three loops over 100 steps, h residual < 6e-4) and 512-particle chunks
+    # (fastest measured at 32^3); see README, Performance.
+    "newton_iterations": 1,
+    "reevaluate_density": False,
+    "batch_size": 512,
 }
 
 
