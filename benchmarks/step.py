@@ -10,12 +10,17 @@ default) and precision, in a fresh subprocess (so peak memory and x64 mode are i
   iteration, the neighbour rebuilds the skin check asks for and the host round trips are
   all in: wall and CPU seconds per step, particle updates per wall- and CPU-second,
   builds and their share of the time. Compilation (and the initial h solve) is done
-  before, by a short warm-up run, and reported separately;
+  before, by a warm-up run of the same steps, and reported separately;
 - the parts, on one fixed list (median of ``--repeats`` calls each): the density loops
   with the h iteration, the scheme's field loops (vector potential: curl, smoothing and
   div B), the force and induction loop, and the integration (the step minus its rates);
 - pair interactions per second (listed pairs, padding excluded, times the loops of one
   step), peak resident memory and the memory per particle above the process baseline.
+
+Memory: the process's peak resident memory above its baseline (after importing JAX),
+which includes compilation and the host-side neighbour search, and XLA's own account of
+the compiled step (arguments + outputs + temporaries - aliased buffers), the memory the
+forward step needs on the device.
 
 ``--markdown`` prints the README table of the results.
 """
@@ -82,6 +87,15 @@ def time_parts(run, state, nbr, repeats: int) -> dict:
     rates = jax.jit(lambda s, nb: compute_rates(config, params, s, nb, s.time, scheme))
     t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
     step = jax.jit(run._step)
+    memory = step.lower(state, params, nbr, t_inf).compile().memory_analysis()
+    step_bytes = None
+    if memory is not None:
+        step_bytes = (
+            memory.argument_size_in_bytes
+            + memory.output_size_in_bytes
+            + memory.temp_size_in_bytes
+            - memory.alias_size_in_bytes
+        )
     t_density = median_seconds(lambda: density(state, nbr), repeats)
     t_field = median_seconds(lambda: field(state, dens, nbr), repeats)
     t_rates = median_seconds(lambda: rates(state, nbr), repeats)
@@ -92,6 +106,7 @@ def time_parts(run, state, nbr, repeats: int) -> dict:
         "force_induction_seconds": max(t_rates - t_density - t_field, 0.0),
         "integration_seconds": max(t_step - t_rates, 0.0),
         "fixed_list_step_seconds": t_step,
+        "step_bytes": step_bytes,
     }
 
 
@@ -121,7 +136,9 @@ def measure(
     run = Run(setup, None, progress=False)
     t0 = time.perf_counter()
     start = run.steps(0)
-    jax.block_until_ready(run.steps(10, start))
+    # Warm-up: the same run once, so every shape the lists take (and so every
+    # compilation) happens before the timed repeat of the identical trajectory.
+    jax.block_until_ready(run.steps(steps, start))
     compile_seconds = time.perf_counter() - t0
     builds0, build_s0 = run.nbrs.builds, run.nbrs.build_seconds
     c0, t0 = time.process_time(), time.perf_counter()
@@ -162,6 +179,7 @@ def measure(
         "peak_rss_mib": peak,
         "baseline_rss_mib": baseline,
         "bytes_per_particle": (peak - baseline) * 2**20 / n_particles,
+        "step_bytes_per_particle": (parts["step_bytes"] or 0) / n_particles,
         "jax_version": jax.__version__,
         "device": str(jax.devices()[0]),
         "cpu_count": os.cpu_count(),
@@ -172,7 +190,7 @@ def markdown_table(rows: list[dict]) -> str:
     head = (
         "| scheme | N | dtype | s / step | updates / s | per CPU-s | steps / build | "
         "build share | density | field | force + induction | integration | "
-        "pairs / s | KiB / particle |\n" + "|---" * 14 + "|"
+        "pairs / s | KiB / particle (step, process) |\n" + "|---" * 14 + "|"
     )
     lines = [head]
     for r in rows:
@@ -183,7 +201,9 @@ def markdown_table(rows: list[dict]) -> str:
             f"{r['steps_per_build']:.1f} | {100 * r['neighbour_build_share']:.0f}% | "
             f"{r['density_seconds']:.3f} | {r['field_seconds']:.3f} | "
             f"{r['force_induction_seconds']:.3f} | {r['integration_seconds']:.3f} | "
-            f"{r['pair_interactions_per_s']:.2e} | {r['bytes_per_particle'] / 1024:.2f} |"
+            f"{r['pair_interactions_per_s']:.2e} | "
+            f"{r['step_bytes_per_particle'] / 1024:.2f}, "
+            f"{r['bytes_per_particle'] / 1024:.2f} |"
         )
     return "\n".join(lines)
 
