@@ -127,9 +127,11 @@ def measure(
     import jax
     import numpy as np
 
+    from jaxspmhd import retain_freed_memory
     from jaxspmhd.driver import Run
     from jaxspmhd.problems import build_setup
 
+    retain_freed_memory()  # as the command line does (jaxspmhd.allocator)
     baseline = rss_mib()
     extra = {"nz": 0} if problem == "orszag-tang" else {}
     setup = build_setup(problem, n=n, dtype=dtype, scheme=scheme, **extra, **options)
@@ -147,7 +149,7 @@ def measure(
     cpu = time.process_time() - c0
     builds = run.nbrs.builds - builds0
     build_seconds = run.nbrs.build_seconds - build_s0
-    nbr = run.nbrs.build(start)
+    nbr = run.nbrs.build(start, float("inf"))  # at the first step's positions
     n_particles = start.n_particles
     listed = int(np.sum(np.asarray(nbr.indices) < n_particles)) + int(nbr.extra_pairs)
     parts = time_parts(run, start, nbr, repeats)

@@ -2,6 +2,11 @@
 
 __version__ = "0.1.0"
 
+from .xla_flags import configure as _configure_xla  # noqa: E402
+
+_configure_xla()  # before JAX starts its backend
+
+from .allocator import retain_freed_memory  # noqa: E402
 from .box import Box  # noqa: E402
 from .integrator import advance, initialise, make_step  # noqa: E402
 from .kernels import CubicSpline, WendlandC4, get_kernel  # noqa: E402
@@ -24,4 +29,5 @@ __all__ = [
     "get_kernel",
     "initialise",
     "make_step",
+    "retain_freed_memory",
 ]

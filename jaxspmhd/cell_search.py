@@ -1,13 +1,15 @@
 """Cell-list pair search on the host, compiled with numba and run on all cores.
 
 Particles are binned into cells at least as wide as the largest search radius and
-sorted by cell (a counting sort); each particle then visits the 27 cells around its own
-(fewer along axes with fewer than three cells) and keeps the b with
-``|r_ab| < max(R_a, R_b)``. Two passes over the same candidates: one counts each row,
-one writes it, so the padded matrix and the overflow list are filled without a sort of
-the pairs. Far faster than a tree for the near-uniform distributions of most tests
-(measured in ``benchmarks/``); the tree search stays for strongly clustered sets, where
-uniform cells hold too many particles.
+sorted by cell (a counting sort). Cells are then processed in parallel blocks: for each
+cell the particles of the 27 cells around it (fewer along axes with fewer than three
+cells) are copied once, with the periodic image shift of their cell added, into a
+contiguous candidate block, and every particle of the cell scans that block for the b
+with ``|r_ab| < max(R_a, R_b)``, first marking the hits (a branch-free loop over the
+block) and then writing them. Rows longer than the capacity K are scanned again for the
+pairs beyond K, which go to a flat overflow list. Far faster than a tree for the
+near-uniform distributions of most tests (measured in ``benchmarks/``); the tree
+search stays for strongly clustered sets, where uniform cells hold too many particles.
 """
 
 from __future__ import annotations
@@ -15,22 +17,23 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-REACH = 2  # cells of half the largest radius: 5^3 cells cover the search sphere
+REACH = 1  # cells at least one search radius wide: the 3^3 around a cell cover it
 
 
 @numba.njit(cache=True)
 def _bin(coords, boxsize, cells):
+    """Counting sort by cell: (start (n_cells + 1,), order (N,), cell of each particle)."""
     n = coords.shape[0]
-    cell_of = np.empty((n, 3), np.int64)
     flat = np.empty(n, np.int64)
     n_cells = cells[0] * cells[1] * cells[2]
     start = np.zeros(n_cells + 1, np.int64)
     for i in range(n):
+        c = 0
         for k in range(3):
-            c = int(coords[i, k] / boxsize[k] * cells[k])
-            cell_of[i, k] = min(max(c, 0), cells[k] - 1)
-        flat[i] = (cell_of[i, 0] * cells[1] + cell_of[i, 1]) * cells[2] + cell_of[i, 2]
-        start[flat[i] + 1] += 1
+            v = int(coords[i, k] / boxsize[k] * cells[k])
+            c = c * cells[k] + min(max(v, 0), cells[k] - 1)
+        flat[i] = c
+        start[c + 1] += 1
     for c in range(n_cells):
         start[c + 1] += start[c]
     fill = start[:-1].copy()
@@ -38,25 +41,36 @@ def _bin(coords, boxsize, cells):
     for i in range(n):
         order[fill[flat[i]]] = i
         fill[flat[i]] += 1
-    return cell_of, start, order
+    return start, order, flat
 
 
 @numba.njit(cache=True)
-def _axis_cells(c, count, periodic, out):
-    """Neighbour cell indices along one axis into ``out`` (cells are half the largest
-    radius wide, so two either side); returns how many."""
+def _axis(c, count, periodic, length, idx, shift):
+    """Neighbour cells along one axis: their indices and the image shift to add to
+    their coordinates; returns how many. With fewer than 2 REACH + 1 cells on a
+    periodic axis every cell is listed once, unshifted (the scan then wraps each
+    separation with the minimum image)."""
     if periodic and count < 2 * REACH + 1:
         for k in range(count):
-            out[k] = k
+            idx[k] = k
+            shift[k] = 0.0
         return count
     m = 0
     for d in range(-REACH, REACH + 1):
         k = c + d
-        if periodic:
-            k = k % count
-        elif k < 0 or k >= count:
-            continue
-        out[m] = k
+        s = 0.0
+        if k < 0:
+            if not periodic:
+                continue
+            k += count
+            s = -length
+        elif k >= count:
+            if not periodic:
+                continue
+            k -= count
+            s = length
+        idx[m] = k
+        shift[m] = s
         m += 1
     return m
 
@@ -71,89 +85,115 @@ def _wrap(d, length):
 
 
 @numba.njit(cache=True)
-def _visit(a, grid, row, cap):
-    """Neighbours of ``a``: the first ``cap`` go to ``row``; returns the count.
-    ``grid`` = (coords, boxsize, periodic, radius, cells, cell_of, start, order,
-    sorted_): the binned particles, ``sorted_`` holding (x, y, z, R) in cell order."""
-    coords, boxsize, periodic, radius, cells, cell_of, start, order, sorted_ = grid
-    ax = np.empty(2 * REACH + 1, np.int64)
-    ay = np.empty(2 * REACH + 1, np.int64)
-    az = np.empty(2 * REACH + 1, np.int64)
-    nx = _axis_cells(cell_of[a, 0], cells[0], periodic[0], ax)
-    ny = _axis_cells(cell_of[a, 1], cells[1], periodic[1], ay)
-    nz = _axis_cells(cell_of[a, 2], cells[2], periodic[2], az)
-    count = 0
-    ra = radius[a]
-    xa, ya, za = coords[a, 0], coords[a, 1], coords[a, 2]
-    lx, ly, lz = boxsize[0], boxsize[1], boxsize[2]
-    px, py, pz = periodic[0], periodic[1], periodic[2]
+def _candidates(c, grid, block, ids, axes, shifts):
+    """Copy the particles of the cells around cell ``c`` into ``block`` (x, y, z, R with
+    image shifts) and ``ids``; returns how many."""
+    sorted_, order, start, cells, boxsize, periodic = grid
+    c0 = c // (cells[1] * cells[2])
+    c1 = (c // cells[2]) % cells[1]
+    c2 = c % cells[2]
+    nx = _axis(c0, cells[0], periodic[0], boxsize[0], axes[0], shifts[0])
+    ny = _axis(c1, cells[1], periodic[1], boxsize[1], axes[1], shifts[1])
+    nz = _axis(c2, cells[2], periodic[2], boxsize[2], axes[2], shifts[2])
+    m = 0
     for i in range(nx):
         for j in range(ny):
             for k in range(nz):
-                c = (ax[i] * cells[1] + ay[j]) * cells[2] + az[k]
-                for s in range(start[c], start[c + 1]):
-                    # sorted[s] holds (x, y, z, R) of particle order[s]
-                    dx = xa - sorted_[s, 0]
-                    dy = ya - sorted_[s, 1]
-                    dz = za - sorted_[s, 2]
-                    if px:
-                        dx = _wrap(dx, lx)
-                    if py:
-                        dy = _wrap(dy, ly)
-                    if pz:
-                        dz = _wrap(dz, lz)
-                    r2 = dx * dx + dy * dy + dz * dz
-                    rb = max(ra, sorted_[s, 3])
-                    if r2 < rb * rb:
-                        b = order[s]
-                        if b == a:
-                            continue
-                        if count < cap:
-                            row[count] = b
-                        count += 1
-    return count
+                nc = (axes[0, i] * cells[1] + axes[1, j]) * cells[2] + axes[2, k]
+                for s in range(start[nc], start[nc + 1]):
+                    block[0, m] = sorted_[s, 0] + shifts[0, i]
+                    block[1, m] = sorted_[s, 1] + shifts[1, j]
+                    block[2, m] = sorted_[s, 2] + shifts[2, k]
+                    block[3, m] = sorted_[s, 3]
+                    ids[m] = order[s]
+                    m += 1
+    return m
+
+
+@numba.njit(cache=True)
+def _mark(s, grid, block, m, wrap, inside):
+    """inside[t] = |r_st| < max(R_s, R_t) for the first m candidates of sorted slot s."""
+    sorted_, boxsize = grid[0], grid[4]
+    xa, ya, za, ra = sorted_[s, 0], sorted_[s, 1], sorted_[s, 2], sorted_[s, 3]
+    lx, ly, lz = boxsize[0], boxsize[1], boxsize[2]
+    for t in range(m):
+        dx = xa - block[0, t]
+        dy = ya - block[1, t]
+        dz = za - block[2, t]
+        if wrap[3]:
+            if wrap[0]:
+                dx = _wrap(dx, lx)
+            if wrap[1]:
+                dy = _wrap(dy, ly)
+            if wrap[2]:
+                dz = _wrap(dz, lz)
+        rb = max(ra, block[3, t])
+        inside[t] = dx * dx + dy * dy + dz * dz < rb * rb
+
+
+def _wrap_flags(cells, periodic):
+    wrap = np.zeros(4, np.bool_)
+    for ax in range(3):
+        wrap[ax] = periodic[ax] and cells[ax] < 2 * REACH + 1
+    wrap[3] = wrap[:3].any()
+    return wrap
 
 
 @numba.njit(parallel=True, cache=True)
-def _count_rows(grid):
-    n = grid[0].shape[0]
-    counts = np.empty(n, np.int64)
-    for a in numba.prange(n):
-        counts[a] = _visit(a, grid, np.empty(0, np.int32), 0)
-    return counts
-
-
-@numba.njit(parallel=True, cache=True)
-def _fill_rows(grid, k):
-    """One pass writing up to k neighbours per row (sorted by id) and counting them;
-    rows with more than k are visited again for the pairs beyond k."""
-    n = grid[0].shape[0]
+def _rows(grid, wrap, k, max_candidates, n_blocks):
+    """Padded rows (N, k), padded with N and in candidate order, and the full counts."""
+    sorted_, order, start, cells = grid[0], grid[1], grid[2], grid[3]
+    n = sorted_.shape[0]
+    n_cells = cells[0] * cells[1] * cells[2]
     matrix = np.full((n, k), n, np.int32)
-    counts = np.empty(n, np.int64)
-    for a in numba.prange(n):
-        row = np.empty(k, np.int32)
-        m = _visit(a, grid, row, k)
-        counts[a] = m
-        w = min(m, k)
-        part = row[:w]
-        part.sort()
-        matrix[a, :w] = part
-    spill_first = np.zeros(n + 1, np.int64)
-    for a in range(n):
-        spill_first[a + 1] = spill_first[a] + max(counts[a] - k, 0)
-    extra_rows = np.empty(spill_first[n], np.int32)
-    extra_cols = np.empty(spill_first[n], np.int32)
-    over = np.nonzero(counts > k)[0]
+    counts = np.zeros(n, np.int64)
+    n_blocks = min(n_cells, n_blocks)
+    for blk in numba.prange(n_blocks):
+        block = np.empty((4, max_candidates))
+        ids = np.empty(max_candidates, np.int64)
+        inside = np.empty(max_candidates, np.bool_)
+        axes = np.empty((3, 2 * REACH + 1), np.int64)
+        shifts = np.empty((3, 2 * REACH + 1))
+        for c in range(blk * n_cells // n_blocks, (blk + 1) * n_cells // n_blocks):
+            if start[c] == start[c + 1]:
+                continue
+            m = _candidates(c, grid, block, ids, axes, shifts)
+            for s in range(start[c], start[c + 1]):
+                a = order[s]
+                _mark(s, grid, block, m, wrap, inside)
+                count = 0
+                for t in range(m):
+                    if inside[t] and ids[t] != a:
+                        if count < k:
+                            matrix[a, count] = ids[t]
+                        count += 1
+                counts[a] = count
+    return matrix, counts
+
+
+@numba.njit(parallel=True, cache=True)
+def _overflow(grid, wrap, k, max_candidates, cell_of, slot_of, over, first):
+    """The pairs beyond the first k of each row in ``over``, in the order ``_rows``
+    found them, written from ``first[i]`` on for ``over[i]``."""
+    rows = np.empty(first[-1], np.int32)
+    cols = np.empty(first[-1], np.int32)
     for i in numba.prange(len(over)):
         a = over[i]
-        row = np.empty(counts[a], np.int32)
-        _visit(a, grid, row, counts[a])
-        row.sort()
-        matrix[a, :] = row[:k]
-        for s in range(k, counts[a]):
-            extra_rows[spill_first[a] + s - k] = a
-            extra_cols[spill_first[a] + s - k] = row[s]
-    return counts, matrix, extra_rows, extra_cols
+        block = np.empty((4, max_candidates))
+        ids = np.empty(max_candidates, np.int64)
+        inside = np.empty(max_candidates, np.bool_)
+        axes = np.empty((3, 2 * REACH + 1), np.int64)
+        shifts = np.empty((3, 2 * REACH + 1))
+        m = _candidates(cell_of[a], grid, block, ids, axes, shifts)
+        _mark(slot_of[a], grid, block, m, wrap, inside)
+        count = 0
+        for t in range(m):
+            if inside[t] and ids[t] != a:
+                if count >= k:
+                    rows[first[i] + count - k] = a
+                    cols[first[i] + count - k] = ids[t]
+                count += 1
+    return rows, cols
 
 
 def cell_search(coords, boxsize, periodic, radius, capacity=None, capacity_of=None):
@@ -167,21 +207,38 @@ def cell_search(coords, boxsize, periodic, radius, capacity=None, capacity_of=No
       capacity: the row length K; without it a counting pass first gives the counts to
         ``capacity_of(counts)``, which returns K.
     Returns:
-      counts (N,), matrix (N, K) int32 padded with N and sorted by id, and the pairs
-      beyond K as (rows, cols) int32 arrays, grouped by row.
+      counts (N,), matrix (N, K) int32 padded with N (each row's neighbours
+      first, in cell order: sorting them by id measured no faster in the pair loops),
+      and the pairs beyond K as (rows, cols) int32 arrays, grouped by row.
     """
     coords = np.ascontiguousarray(coords, dtype=np.float64)
     boxsize = np.asarray(boxsize, dtype=np.float64)
     periodic_arr = np.asarray(periodic, dtype=np.bool_)
     radius = np.ascontiguousarray(radius, dtype=np.float64)
-    rmax = float(radius.max()) if len(radius) else 1.0
+    n = len(radius)
+    rmax = float(radius.max()) if n else 1.0
     cells = np.maximum(np.floor(REACH * boxsize / rmax), 1).astype(np.int64)
     # Keep the cell count bounded for sparse open boxes.
-    while int(np.prod(cells)) > 8 * max(len(radius), 1) and cells.max() > 1:
+    while int(np.prod(cells)) > 8 * max(n, 1) and cells.max() > 1:
         cells = np.maximum(cells // 2, 1)
-    cell_of, start, order = _bin(coords, boxsize, cells)
+    start, order, cell_of = _bin(coords, boxsize, cells)
     sorted_ = np.concatenate([coords[order], radius[order, None]], axis=1)
-    grid = (coords, boxsize, periodic_arr, radius, cells, cell_of, start, order, sorted_)
+    grid = (sorted_, order, start, cells, boxsize, periodic_arr)
+    wrap = _wrap_flags(cells, periodic_arr)
+    occupancy = np.diff(start)
+    # The most candidates any cell can see: the fullest cells around it.
+    max_candidates = max(1, int(occupancy.max(initial=0)) * min(27, int(np.prod(cells))))
+    blocks = 64 * numba.get_num_threads()
     if capacity is None:
-        capacity = int(capacity_of(_count_rows(grid)))
-    return _fill_rows(grid, int(capacity))
+        _, counts = _rows(grid, wrap, 0, max_candidates, blocks)
+        capacity = int(capacity_of(counts))
+    matrix, counts = _rows(grid, wrap, int(capacity), max_candidates, blocks)
+    over = np.nonzero(counts > capacity)[0]
+    first = np.zeros(len(over) + 1, np.int64)
+    np.cumsum(counts[over] - capacity, out=first[1:])
+    slot_of = np.empty(n, np.int64)
+    slot_of[order] = np.arange(n)
+    rows, cols = _overflow(
+        grid, wrap, int(capacity), max_candidates, cell_of, slot_of, over, first
+    )
+    return counts, matrix, rows, cols

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from .allocator import retain_freed_memory
 from .validation import InputError
 
 SCHEMES = ("hydro", "vector-potential", "direct-induction")
@@ -125,6 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .driver import SimulationError
+
+    if argv is None:  # a command-line process: it owns its memory (jaxspmhd.allocator)
+        retain_freed_memory()
 
     try:
         return args.func(args)

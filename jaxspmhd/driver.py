@@ -26,6 +26,7 @@ from .integrator import (
     NOT_FINITE,
     REACHED_T_STOP,
     advance,
+    drifted_positions,
     initialise,
     make_step,
 )
@@ -46,25 +47,37 @@ class NeighbourManager:
     the skin widens when a single step outruns it."""
 
     def __init__(
-        self, config: Config, capacity: int | None = None, extra_capacity: int | None = None
+        self,
+        config: Config,
+        capacity: int | None = None,
+        extra_capacity: int | None = None,
+        predict=None,
     ):
         self.config = config
         self.capacity = capacity
         self.extra_capacity = extra_capacity
         self.skin = config.skin
+        self.predict = predict
         self.builds = 0
         self.build_seconds = 0.0
 
-    def build(self, state: State) -> NeighbourList:
+    def build(self, state: State, t_stop=None) -> NeighbourList:
         """A list for ``state`` with the manager's shapes. Shapes change (and the step
         recompiles) only when the spilled pairs outgrow the flat list or exceed half a
         pair per particle (then the rows grow to 15% above the longest one), so a
-        deforming flow settles on one shape after a few builds."""
+        deforming flow settles on one shape after a few builds.
+
+        With ``t_stop`` (and the manager's ``predict(state, t_stop)``, the next step's
+        drift), the list is built at the positions where the next step evaluates its
+        rates, so its skin need not cover that step's motion."""
         t0 = wallclock.perf_counter()
         n = int(state.n_particles)
+        position = state.position
+        if t_stop is not None and self.predict is not None:
+            position = self.predict(state, t_stop)
         while True:
             nbr = build_neighbour_list(
-                state.position,
+                position,
                 state.smoothing_length,
                 self.config.box,
                 self.config.kernel.support,
@@ -168,8 +181,11 @@ class Run:
         self.problem = problem
         self.chunk_steps = int(chunk_steps)
         self.progress = progress
-        self.nbrs = NeighbourManager(self.config)
         config = self.config
+        drift = jax.jit(lambda s, p, t: drifted_positions(config, p, s, t))
+        self.nbrs = NeighbourManager(
+            config, predict=lambda s, t: drift(s, self.params, jnp.asarray(t, s.time.dtype))
+        )
         scheme_obj = setup.scheme if setup.scheme is not None else HYDRO
         self.scheme_obj = scheme_obj
         self.scheme = scheme_obj.name
@@ -256,9 +272,8 @@ class Run:
         state = self.setup.state if fresh else state
         check_state(state, config)
         if fresh:
-            state, nbr = settle(config, params, state, self.nbrs, self._init)
-        else:
-            nbr = self.nbrs.build(state)
+            state, _ = settle(config, params, state, self.nbrs, self._init)
+        nbr = None  # built at the first step's drifted positions below
         diag = None
         if self.run_dir is not None:
             self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -284,6 +299,9 @@ class Run:
                 index += 1
                 target = jnp.asarray(t_out, dtype=dtype)
                 while True:
+                    if nbr is None:
+                        nbr = self.nbrs.build(state, target)
+                        steps_since_build = 0
                     c0 = wallclock.perf_counter()
                     new, status = self._advance(state, params, nbr, target, no_limit)
                     status = int(status)
@@ -308,7 +326,7 @@ class Run:
                     if status == LIST_INVALID:
                         if steps_since_build == 0:
                             self.nbrs.widen_skin()
-                        nbr = self.nbrs.build(state)
+                        nbr = self.nbrs.build(state, target)
                         steps_since_build = 0
                 self.write_snapshot(state, index)
         finally:
@@ -335,13 +353,12 @@ class Run:
         settled set-up, rebuilding neighbour lists as needed; for scripts and tests."""
         if state is None:
             check_state(self.setup.state, self.config)
-            state, nbr = settle(
+            state, _ = settle(
                 self.config, self.params, self.setup.state, self.nbrs, self._init
             )
-        else:
-            nbr = self.nbrs.build(state)
         target = int(state.step) + n_steps
         t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
+        nbr = self.nbrs.build(state, t_inf) if n_steps > 0 else None
         stop = jnp.asarray(target, dtype=jnp.int32)
         while int(state.step) < target:
             before = int(state.step)
@@ -352,7 +369,7 @@ class Run:
             if status == LIST_INVALID:
                 if int(state.step) == before:
                     self.nbrs.widen_skin()
-                nbr = self.nbrs.build(state)
+                nbr = self.nbrs.build(state, t_inf)
         return state
 
     def _fail(self, state: State, nbr: NeighbourList):

@@ -22,6 +22,7 @@ class PairKernel(NamedTuple):
     dw_a: jax.Array  # (K,) dW/dr at h_a
     dw_b: jax.Array  # (K,) dW/dr at h_b
     v_ab: jax.Array  # (3, K)
+    inv_r: jax.Array  # (K,) 1 / r
 
 
 class HydroRates(NamedTuple):
@@ -74,64 +75,70 @@ def hydro_rates(
     magnetic = magnetic_field is not None
     if magnetic:
         c = mhd.fast_speed(c, magnetic_field, density)
+    # Per-particle factors, so the pair loop multiplies instead of dividing:
+    # g = 1/(Omega rho), f = 1/(Omega rho^2), P f, alpha c and 1/h.
+    g = 1.0 / (omega * density)
+    f = g / density
     fields = {
         "v": velocity,
         "m": mass,
-        "h": smoothing_length,
+        "inv_h": 1.0 / smoothing_length,
         "rho": density,
-        "omega": omega,
-        "p": p,
+        "g": g,
+        "f": f,
+        "pf": p * f,
+        "ac": viscosity_alpha * c,
         "c": c,
-        "u": internal_energy,
-        "alpha": viscosity_alpha,
     }
+    use_conductivity = config.conductivity and config.eos == "adiabatic"
+    if use_conductivity:
+        fields["p"] = p
+        fields["u"] = internal_energy
     if magnetic:
         fields["B"] = magnetic_field
     if extra_fields:
         fields = {**extra_fields, **fields}
     beta = params.beta
-    use_conductivity = config.conductivity and config.eos == "adiabatic"
 
     def term(a, b, pair):
-        r_hat = pair.dx / pair.r
+        inv_r = 1.0 / pair.r
+        r_hat = pair.dx * inv_r
         v_ab = a["v"][:, None] - b["v"]
         vr = jnp.sum(v_ab * r_hat, axis=0)
         approaching = vr < 0.0
-        dw_a = kernel.radial_derivative(pair.r, a["h"])
-        dw_b = kernel.radial_derivative(pair.r, b["h"])
-        q_a = jnp.where(
-            approaching, -0.5 * a["rho"] * (a["alpha"] * a["c"] - beta * vr) * vr, 0.0
+        dw_a = kernel.radial_derivative_inv(pair.r, a["inv_h"])
+        dw_b = kernel.radial_derivative_inv(pair.r, b["inv_h"])
+        # (P + q)/(Omega rho^2) with q = -rho v_sig (v_ab . r_hat) / 2 when approaching.
+        coeff_a = a["pf"] + jnp.where(
+            approaching, -0.5 * (a["ac"] - beta * vr) * vr * a["g"], 0.0
         )
-        q_b = jnp.where(
-            approaching, -0.5 * b["rho"] * (b["alpha"] * b["c"] - beta * vr) * vr, 0.0
+        coeff_b = b["pf"] + jnp.where(
+            approaching, -0.5 * (b["ac"] - beta * vr) * vr * b["g"], 0.0
         )
-        coeff_a = (a["p"] + q_a) / (a["omega"] * a["rho"] ** 2)
-        coeff_b = (b["p"] + q_b) / (b["omega"] * b["rho"] ** 2)
         force = -(b["m"] * (coeff_a * dw_a + coeff_b * dw_b)) * r_hat
         if magnetic:
             force = force + mhd.lorentz_pair_force(
                 a["B"],
                 b["B"],
-                b["m"] / (a["omega"] * a["rho"] ** 2),
-                b["m"] / (b["omega"] * b["rho"] ** 2),
+                b["m"] * a["f"],
+                b["m"] * b["f"],
                 dw_a * r_hat,
                 dw_b * r_hat,
                 params.divb_correction,
             )
         du = b["m"] * coeff_a * vr * dw_a
         if use_conductivity:
-            rho_ab = 0.5 * (a["rho"] + b["rho"])
-            # sqrt with a zero-safe derivative, so gradients through equal pressures
-            # stay finite.
-            dp = jnp.abs(a["p"] - b["p"]) / rho_ab
+            # v_sig^u^2 = |P_a - P_b| / rho_ab; sqrt with a zero-safe derivative, so
+            # gradients through equal pressures stay finite.
+            dp = 2.0 * jnp.abs(a["p"] - b["p"]) / (a["rho"] + b["rho"])
             v_sig_u = jnp.where(dp > 0, jnp.sqrt(jnp.where(dp > 0, dp, 1.0)), 0.0)
-            mean_f = 0.5 * (dw_a / (a["omega"] * a["rho"]) + dw_b / (b["omega"] * b["rho"]))
+            mean_f = 0.5 * (dw_a * a["g"] + dw_b * b["g"])
             du = du + b["m"] * params.alpha_u * v_sig_u * (a["u"] - b["u"]) * mean_f
         div_v = b["m"] * vr * dw_a
         v_sig = jnp.maximum(a["c"], b["c"]) + beta * jnp.maximum(-vr, 0.0)
         extra = None
         if extra_term is not None:
-            extra = extra_term(a, b, pair, PairKernel(r_hat, dw_a, dw_b, v_ab))
+            extra = extra_term(a, b, pair, PairKernel(r_hat, dw_a, dw_b, v_ab, inv_r))
         return (force, du, div_v, extra), v_sig
 
     (acc, du, div_v, extra), v_sig = pair_sum(

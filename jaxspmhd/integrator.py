@@ -204,6 +204,23 @@ class StepResult(NamedTuple):
     finite: jax.Array
 
 
+def drifted_positions(config: Config, params: Params, state: State, t_stop):
+    """x^{n+1} of the next step: x^n + dt (v^n + dt a^n / 2), dt = min(dt, t_stop - t),
+    or the midpoint rule along the imposed flow in kinematic mode. It depends only on
+    the state, so the driver builds each neighbour list at the positions where the next
+    step computes its rates (the skin then has only h changes and later steps to cover).
+    """
+    dt = jnp.minimum(state.dt, t_stop - state.time)
+    half = 0.5 * dt
+    kinematic = config.prescribed_velocity
+    if kinematic is None:
+        x_new = state.position + dt * (state.velocity + half * state.acceleration)
+    else:
+        x_mid = state.position + half * kinematic(state.position, state.time, params)
+        x_new = state.position + dt * kinematic(x_mid, state.time + half, params)
+    return config.box.wrap(x_new)
+
+
 def make_step(
     config: Config,
     scheme=HYDRO,
@@ -224,12 +241,8 @@ def make_step(
         """Checks first whether the drifted positions stay inside the list's skin (with
         the old h), so a step the list cannot cover is refused before its rates are
         computed; the exact check with the new h follows the step."""
-        dt = jnp.minimum(state.dt, t_stop - state.time)
-        drift = state.velocity + 0.5 * dt * state.acceleration
-        if kinematic is not None:
-            drift = state.velocity
-        x_guess = box.wrap(state.position + dt * drift)
-        likely = neighbours.is_valid(nbr, x_guess, state.smoothing_length, box, support)
+        x_new = drifted_positions(config, params, state, t_stop)
+        likely = neighbours.is_valid(nbr, x_new, state.smoothing_length, box, support)
         refused = StepResult(state, jnp.asarray(False), jnp.asarray(True))
         return lax.cond(
             likely, lambda s: full_step(s, params, nbr, t_stop), lambda s: refused, state
@@ -244,16 +257,11 @@ def make_step(
         alpha_half = state.viscosity_alpha + half * state.alpha_rate
         mag_half = state.magnetic + half * state.magnetic_rate
         clean_half = state.cleaning + half * state.cleaning_rate
+        x_new = drifted_positions(config, params, state, t_stop)
         if kinematic is None:
             v_half = state.velocity + half * state.acceleration
-            x_new = box.wrap(state.position + dt * v_half)
             v_pred = v_half + half * state.acceleration
         else:
-            # Midpoint rule along the imposed flow.
-            x_mid = state.position + half * kinematic(state.position, state.time, params)
-            x_new = box.wrap(
-                state.position + dt * kinematic(x_mid, state.time + half, params)
-            )
             v_pred = kinematic(x_new, t_new, params)
         predicted = state.replace(
             position=x_new,

@@ -36,6 +36,14 @@ class Kernel:
         """dW/dr (r, h) in 1 / length^4 (negative inside the support)."""
         return self.sigma / h**4 * self.shape_derivative(r / h)
 
+    def value_inv(self, r, inv_h):
+        """W(r, h) from 1/h (multiplications only: the pair loops gather 1/h)."""
+        return self.sigma * inv_h**3 * self.shape(r * inv_h)
+
+    def radial_derivative_inv(self, r, inv_h):
+        """dW/dr (r, h) from 1/h (multiplications only)."""
+        return self.sigma * inv_h**4 * self.shape_derivative(r * inv_h)
+
     def h_derivative(self, r, h):
         """dW/dh at fixed r: -sigma / h^4 (3 w + q w'), needed by the grad-h terms."""
         q = r / h

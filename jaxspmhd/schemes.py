@@ -53,12 +53,16 @@ class InductionRates(NamedTuple):
 
 
 def _geometry_fields(state, dens):
-    return {
-        "m": state.mass,
-        "h": dens.smoothing_length,
-        "rho": dens.density,
-        "omega": dens.omega,
-    }
+    return {"m": state.mass, "inv_h": 1.0 / dens.smoothing_length}
+
+
+def _kernel_gradient(kernel, pair, inv_h):
+    """grad_a W_ab(h_a) (3, K) from 1/h_a, multiplications only."""
+    return (kernel.radial_derivative_inv(pair.r, inv_h) / pair.r) * pair.dx
+
+
+def _has_linear_part(gradient) -> bool:
+    return bool(np.any(np.asarray(gradient) != 0.0))
 
 
 @dataclass(frozen=True)
@@ -110,7 +114,7 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     fields = {**_geometry_fields(state, dens), "B": b}
 
     def term(a, b_, pair):
-        grad = kernel.gradient(pair.dx, pair.r, a["h"])
+        grad = _kernel_gradient(kernel, pair, a["inv_h"])
         b_ab = a["B"][:, None] - b_["B"]
         if switch:
             deriv = b_["m"] * b_ab[:, None, :] * grad[None, :, :]
@@ -118,7 +122,7 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
             deriv = b_["m"] * jnp.sum(b_ab * grad, axis=0)
         if not smooth:
             return deriv, None
-        w = kernel.value(pair.r, a["h"])
+        w = kernel.value_inv(pair.r, a["inv_h"])
         return deriv, (w * b_["B"], w)
 
     deriv, average = pair_sum(
@@ -152,8 +156,8 @@ def resistive_pair(a, b, geom, quantity):
     Returns (sum terms for Q without rho_a, heating)."""
     v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
     alpha = 0.5 * (a["alpha_b"] + b["alpha_b"])
-    f_a = geom.dw_a / (a["omega"] * a["rho"] ** 2)
-    f_b = geom.dw_b / (b["omega"] * b["rho"] ** 2)
+    f_a = geom.dw_a * a["f"]  # f = 1 / (Omega rho^2), from the hydro loop's fields
+    f_b = geom.dw_b * b["f"]
     coeff = 0.5 * b["m"] * alpha * v_sig * (f_a + f_b)
     b_ab = a["Bres"][:, None] - b["Bres"]
     q_ab = a[quantity][:, None] - b[quantity]
@@ -204,7 +208,8 @@ class DirectInduction:
 
     def induction_fields(self, config, params, state, dens, field, fast):
         psi = params.cleaning_speed * fast * state.cleaning
-        return {"B": state.magnetic, "psi": psi, **_resistive_fields(self, field)}
+        psi_f = psi / (dens.omega * dens.density**2)
+        return {"B": state.magnetic, "psi_f": psi_f, **_resistive_fields(self, field)}
 
     def induction_term(self, kernel, a, b, pair, geom):
         grad_a = geom.dw_a * geom.r_hat
@@ -214,10 +219,7 @@ class DirectInduction:
         b_dot = jnp.sum(b_a * grad_a, axis=0)
         v_dot = jnp.sum(geom.v_ab * grad_a, axis=0)
         induction = b["m"] * (geom.v_ab * b_dot - b_a * v_dot)
-        psi_grad = b["m"] * (
-            (a["psi"] / (a["omega"] * a["rho"] ** 2)) * grad_a
-            + (b["psi"] / (b["omega"] * b["rho"] ** 2)) * grad_b
-        )
+        psi_grad = b["m"] * (a["psi_f"] * grad_a + b["psi_f"] * grad_b)
         div = b["m"] * jnp.sum(b_ab * grad_a, axis=0)
         resistive = resistive_pair(a, b, geom, "B") if self.resistivity else None
         return induction, psi_grad, div, resistive
@@ -272,8 +274,11 @@ class VectorPotential:
         return total - x @ np.asarray(self.linear_gradient).T, np.zeros(len(x))
 
     def _difference(self, a, b, dx, gradient):
-        """A_a - A_b (3, K) including the linear part G dx_ab."""
-        return a["A"][:, None] - b["A"] + gradient @ dx
+        """A_a - A_b (3, K) including the linear part G dx_ab (skipped when G = 0)."""
+        a_ab = a["A"][:, None] - b["A"]
+        if _has_linear_part(self.linear_gradient):
+            a_ab = a_ab + gradient @ dx
+        return a_ab
 
     def field(self, config, params, state, dens, nbr):
         kernel = config.kernel
@@ -281,7 +286,7 @@ class VectorPotential:
         fields = {**_geometry_fields(state, dens), "A": state.magnetic}
 
         def term(a, b, pair):
-            grad = kernel.gradient(pair.dx, pair.r, a["h"])
+            grad = _kernel_gradient(kernel, pair, a["inv_h"])
             a_ab = self._difference(a, b, pair.dx, gradient)
             return b["m"] * jnp.cross(grad, a_ab, axis=0)
 
@@ -330,7 +335,7 @@ class VectorPotential:
         div = b["m"] * jnp.sum(a_ab * grad, axis=0)
         rho_ab = 0.5 * (a["rho"] + b["rho"])
         # Diffusion acts on the periodic part only: exact for the linear part G x.
-        lap = (b["m"] / rho_ab**2 * geom.dw_a / pair.r) * (a["A"][:, None] - b["A"])
+        lap = (b["m"] / rho_ab**2 * geom.dw_a * geom.inv_r) * (a["A"][:, None] - b["A"])
         resistive = resistive_pair(a, b, geom, "A") if self.resistivity else None
         return rate, div, lap, resistive
 

@@ -74,14 +74,21 @@ def test_mixed_periodicity_and_open_box(method):
 
 
 @METHODS
-def test_rows_are_sorted_and_padded_with_sentinel(method):
+def test_rows_hold_distinct_neighbours_then_the_sentinel(method):
     x, h = uniform(np.random.default_rng(3), 500)
     nbr = build_neighbour_list(
         jnp.asarray(x), jnp.asarray(h), Box(), SUPPORT, SKIN, method=method
     )
     m = np.asarray(nbr.indices)
-    assert np.all(np.diff(m, axis=1) >= 0)
-    assert m.max() == len(x)  # sentinel present in padded slots
+    n = len(x)
+    padded = m == n
+    # Once a row reaches the sentinel it stays there: neighbours first, padding last.
+    assert np.all(np.diff(padded.astype(int), axis=1) >= 0)
+    assert m.max() == n  # sentinel present in padded slots
+    assert not np.any(m == np.arange(n)[:, None])  # no self pairs
+    for row in m:
+        ids = row[row < n]
+        assert len(np.unique(ids)) == len(ids)
 
 
 @METHODS

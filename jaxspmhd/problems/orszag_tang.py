@@ -31,11 +31,16 @@ DEFAULTS = {
     "scheme": "vector-potential",
     "viscosity_switch": True,
     # One density loop per step (measured: the same energy drift and density to 0.27%
-    # as three loops over 100 steps, h residual < 6e-4) and 512-particle chunks
-    # (fastest measured at 32^3); see README, Performance.
+    # as three loops over 100 steps, h residual < 6e-4) and 2048-particle chunks
+    # (fastest measured at 32^3 with XLA's own reduction loops: all rates 0.098 s
+    # against 0.109-0.129 s for 512 and 4096); see README, Performance.
     "newton_iterations": 1,
     "reevaluate_density": False,
-    "batch_size": 512,
+    "batch_size": 2048,
+    # Lists are built at the next step's drifted positions, so the skin only covers h
+    # changes: 0.05 (K = 80 at 32^3) measured 0.34 s per step against 0.47 s for 0.1
+    # and 0.2 (README, Performance).
+    "skin": 0.05,
 }
 
 
