@@ -131,6 +131,19 @@ def _mark(s, grid, block, m, wrap, inside):
         inside[t] = dx * dx + dy * dy + dz * dz < rb * rb
 
 
+@numba.njit(cache=True)
+def _buffers(max_candidates):
+    """Work arrays of one scan: candidate block, ids, hit marks, neighbour cells and
+    their image shifts."""
+    return (
+        np.empty((4, max_candidates)),
+        np.empty(max_candidates, np.int64),
+        np.empty(max_candidates, np.bool_),
+        np.empty((3, 2 * REACH + 1), np.int64),
+        np.empty((3, 2 * REACH + 1)),
+    )
+
+
 def _wrap_flags(cells, periodic):
     wrap = np.zeros(4, np.bool_)
     for ax in range(3):
@@ -149,11 +162,7 @@ def _rows(grid, wrap, k, max_candidates, n_blocks):
     counts = np.zeros(n, np.int64)
     n_blocks = min(n_cells, n_blocks)
     for blk in numba.prange(n_blocks):
-        block = np.empty((4, max_candidates))
-        ids = np.empty(max_candidates, np.int64)
-        inside = np.empty(max_candidates, np.bool_)
-        axes = np.empty((3, 2 * REACH + 1), np.int64)
-        shifts = np.empty((3, 2 * REACH + 1))
+        block, ids, inside, axes, shifts = _buffers(max_candidates)
         for c in range(blk * n_cells // n_blocks, (blk + 1) * n_cells // n_blocks):
             if start[c] == start[c + 1]:
                 continue
@@ -179,11 +188,7 @@ def _overflow(grid, wrap, k, max_candidates, cell_of, slot_of, over, first):
     cols = np.empty(first[-1], np.int32)
     for i in numba.prange(len(over)):
         a = over[i]
-        block = np.empty((4, max_candidates))
-        ids = np.empty(max_candidates, np.int64)
-        inside = np.empty(max_candidates, np.bool_)
-        axes = np.empty((3, 2 * REACH + 1), np.int64)
-        shifts = np.empty((3, 2 * REACH + 1))
+        block, ids, inside, axes, shifts = _buffers(max_candidates)
         m = _candidates(cell_of[a], grid, block, ids, axes, shifts)
         _mark(slot_of[a], grid, block, m, wrap, inside)
         count = 0

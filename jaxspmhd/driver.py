@@ -130,7 +130,9 @@ def settle(
     init=None,
     max_rounds: int = 8,
 ):
-    """Solve h and fill the rates, rebuilding the list until it covers the solved h."""
+    """Solve h and fill the rates, rebuilding the list until it covers the solved h.
+    Returns the settled state (the run builds its first list at the first step's
+    drifted positions)."""
     init = init or jax.jit(lambda s, p, n: initialise(config, p, s, n))
     nbr = nbrs.build(state)
     for _ in range(max_rounds):
@@ -140,7 +142,7 @@ def settle(
                 nbr, new.position, new.smoothing_length, config.box, config.kernel.support
             )
         ):
-            return new, nbr
+            return new
         state = state.replace(smoothing_length=new.smoothing_length)
         nbr = nbrs.build(state)
     raise SimulationError(
@@ -272,7 +274,7 @@ class Run:
         state = self.setup.state if fresh else state
         check_state(state, config)
         if fresh:
-            state, _ = settle(config, params, state, self.nbrs, self._init)
+            state = settle(config, params, state, self.nbrs, self._init)
         nbr = None  # built at the first step's drifted positions below
         diag = None
         if self.run_dir is not None:
@@ -353,7 +355,7 @@ class Run:
         settled set-up, rebuilding neighbour lists as needed; for scripts and tests."""
         if state is None:
             check_state(self.setup.state, self.config)
-            state, _ = settle(
+            state = settle(
                 self.config, self.params, self.setup.state, self.nbrs, self._init
             )
         target = int(state.step) + n_steps

@@ -245,10 +245,16 @@ def make_step(
         likely = neighbours.is_valid(nbr, x_new, state.smoothing_length, box, support)
         refused = StepResult(state, jnp.asarray(False), jnp.asarray(True))
         return lax.cond(
-            likely, lambda s: full_step(s, params, nbr, t_stop), lambda s: refused, state
+            likely,
+            lambda s: full_step(s, params, nbr, t_stop, x_new),
+            lambda s: refused,
+            state,
         )
 
-    def full_step(state: State, params: Params, nbr: NeighbourList, t_stop) -> StepResult:
+    def full_step(
+        state: State, params: Params, nbr: NeighbourList, t_stop, x_new
+    ) -> StepResult:
+        """The KDK step; ``x_new`` is the state's drifted positions."""
         dt = jnp.minimum(state.dt, t_stop - state.time)
         lands = state.dt >= t_stop - state.time
         t_new = jnp.where(lands, t_stop, state.time + dt)
@@ -257,7 +263,6 @@ def make_step(
         alpha_half = state.viscosity_alpha + half * state.alpha_rate
         mag_half = state.magnetic + half * state.magnetic_rate
         clean_half = state.cleaning + half * state.cleaning_rate
-        x_new = drifted_positions(config, params, state, t_stop)
         if kinematic is None:
             v_half = state.velocity + half * state.acceleration
             v_pred = v_half + half * state.acceleration

@@ -44,6 +44,10 @@ class Kernel:
         """dW/dr (r, h) from 1/h (multiplications only)."""
         return self.sigma * inv_h**4 * self.shape_derivative(r * inv_h)
 
+    def gradient_inv(self, dx, r, inv_h):
+        """:meth:`gradient` from 1/h (multiplications only but the 1/r)."""
+        return (self.radial_derivative_inv(r, inv_h) / r) * dx
+
     def h_derivative(self, r, h):
         """dW/dh at fixed r: -sigma / h^4 (3 w + q w'), needed by the grad-h terms."""
         q = r / h

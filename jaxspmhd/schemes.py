@@ -56,11 +56,6 @@ def _geometry_fields(state, dens):
     return {"m": state.mass, "inv_h": 1.0 / dens.smoothing_length}
 
 
-def _kernel_gradient(kernel, pair, inv_h):
-    """grad_a W_ab(h_a) (3, K) from 1/h_a, multiplications only."""
-    return (kernel.radial_derivative_inv(pair.r, inv_h) / pair.r) * pair.dx
-
-
 def _has_linear_part(gradient) -> bool:
     return bool(np.any(np.asarray(gradient) != 0.0))
 
@@ -114,7 +109,7 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     fields = {**_geometry_fields(state, dens), "B": b}
 
     def term(a, b_, pair):
-        grad = _kernel_gradient(kernel, pair, a["inv_h"])
+        grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
         b_ab = a["B"][:, None] - b_["B"]
         if switch:
             deriv = b_["m"] * b_ab[:, None, :] * grad[None, :, :]
@@ -286,7 +281,7 @@ class VectorPotential:
         fields = {**_geometry_fields(state, dens), "A": state.magnetic}
 
         def term(a, b, pair):
-            grad = _kernel_gradient(kernel, pair, a["inv_h"])
+            grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
             a_ab = self._difference(a, b, pair.dx, gradient)
             return b["m"] * jnp.cross(grad, a_ab, axis=0)
 

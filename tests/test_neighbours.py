@@ -96,28 +96,23 @@ def test_long_rows_spill_into_flat_list_and_regrow(method):
     x, h = clustered(np.random.default_rng(4), 800)
     box = Box()
     expected = brute_force_pairs(x, h, box, SUPPORT * (1 + SKIN))
+
+    def short_rows(extra_capacity):
+        return build_neighbour_list(
+            jnp.asarray(x),
+            jnp.asarray(h),
+            box,
+            SUPPORT,
+            SKIN,
+            capacity=8,
+            extra_capacity=extra_capacity,
+            method=method,
+        )
+
     # Short rows: most pairs spill over; too small a flat list is an overflow.
-    small = build_neighbour_list(
-        jnp.asarray(x),
-        jnp.asarray(h),
-        box,
-        SUPPORT,
-        SKIN,
-        capacity=8,
-        extra_capacity=16,
-        method=method,
-    )
+    small = short_rows(16)
     assert small.overflowed and int(small.extra_pairs) > 16
-    fitted = build_neighbour_list(
-        jnp.asarray(x),
-        jnp.asarray(h),
-        box,
-        SUPPORT,
-        SKIN,
-        capacity=8,
-        extra_capacity=int(small.extra_pairs),
-        method=method,
-    )
+    fitted = short_rows(int(small.extra_pairs))
     assert not fitted.overflowed and listed_pairs(fitted) == expected
     # The manager regrows a small flat list and keeps the rows while the spill stays
     # below half a pair per particle; beyond that it widens the rows to 15% above the
