@@ -208,16 +208,25 @@ def build_neighbour_list(
     extra_rows[:keep] = extra_a[:keep][order]
     extra_cols[:keep] = extra_b[:keep][order]
     dtype = jnp.asarray(position).dtype
+    # Host arrays are cast with numpy and transferred once (a jnp cast would run a
+    # compiled conversion per array and build).
     return NeighbourList(
         indices=jnp.asarray(matrix),
         extra_rows=jnp.asarray(extra_rows),
         extra_cols=jnp.asarray(extra_cols),
-        reference_position=jnp.asarray(position, dtype=dtype),
-        reference_smoothing_length=jnp.asarray(smoothing_length, dtype=dtype),
-        skin_length=jnp.asarray(support * h * skin, dtype=dtype),
-        required_capacity=jnp.asarray(required, dtype=jnp.int32),
-        extra_pairs=jnp.asarray(n_extra, dtype=jnp.int32),
+        reference_position=_device_array(position, dtype),
+        reference_smoothing_length=_device_array(smoothing_length, dtype),
+        skin_length=jnp.asarray((support * skin * h).astype(dtype)),
+        required_capacity=jnp.asarray(np.int32(required)),
+        extra_pairs=jnp.asarray(np.int32(n_extra)),
     )
+
+
+def _device_array(value, dtype) -> jax.Array:
+    """``value`` as a device array of ``dtype``, without a copy when it is one."""
+    if isinstance(value, jax.Array) and value.dtype == dtype:
+        return value
+    return jnp.asarray(np.asarray(value).astype(dtype))
 
 
 def _tree_rows(coords, boxsize, radius, capacity):
