@@ -87,25 +87,35 @@ class NeighbourManager:
                 method=self.config.neighbour_search,
             )
             spill = int(nbr.extra_pairs)
-            if self.capacity is None or spill > n // 2:
+            if spill > n // 2:
                 wide = int(math.ceil(1.15 * int(nbr.required_capacity) / 8) * 8)
-                if nbr.capacity < wide and spill > 0:
+                if nbr.capacity < wide:
                     self.capacity = wide
                     continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
-                # Room for the spill to double (and at least one pair per particle).
+                # Room for the spill to double, and at least for the half pair per
+                # particle beyond which the rows grow instead. Every pair loop scans
+                # the whole flat list: 1.25 pairs per particle cost 3% of the rates
+                # (Orszag-Tang 32^3, 0.0910 s against 0.0879 s with none).
                 self.extra_capacity = max(
                     nbr.extra_capacity,
                     grown_capacity(2 * spill, 1024),
-                    grown_capacity(n, 1024),
+                    grown_capacity(n // 2, 1024),
                 )
-                if nbr.overflowed:
-                    continue
+                if nbr.extra_capacity != self.extra_capacity:
+                    continue  # the same list with its lasting shape: one compilation
             break
         self.builds += 1
         self.build_seconds += wallclock.perf_counter() - t0
         return nbr
+
+    def reset_shapes(self) -> None:
+        """Let the next build choose the row and flat-list lengths afresh (after
+        settling: lists of the set-up's first guess of h can be much longer than those
+        of the solved h, and the step is compiled only for the lists that follow)."""
+        self.capacity = None
+        self.extra_capacity = None
 
     def widen_skin(self) -> None:
         self.skin *= 1.5
@@ -142,6 +152,7 @@ def settle(
                 nbr, new.position, new.smoothing_length, config.box, config.kernel.support
             )
         ):
+            nbrs.reset_shapes()
             return new
         state = state.replace(smoothing_length=new.smoothing_length)
         nbr = nbrs.build(state)

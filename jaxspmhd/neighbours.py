@@ -257,23 +257,29 @@ def _tree_rows(coords, boxsize, radius, capacity):
     return counts, matrix, extra_a, extra_b
 
 
-def row_capacity(counts: np.ndarray, spill_cost: float = 3.0) -> int:
-    """Row length K for the padded matrix minimising N K + spill_cost * (pairs beyond K).
+def row_capacity(
+    counts: np.ndarray, spill_cost: float = 4.0, multiple: int = 4, headroom: int = 1
+) -> int:
+    """Row length K for the padded matrix minimising N K + spill_cost * (pairs beyond K),
+    plus ``headroom`` steps of ``multiple`` for the counts to drift into.
 
     A padded slot costs one pair evaluation whether used or not; a spilled pair costs
-    about ``spill_cost`` (its own gather and a segment sum). K is a multiple of 8 with
-    10% headroom, so small changes of the counts do not change the shape."""
+    about ``spill_cost`` of them (its own gather and a segment sum: 2.3-5 measured on the
+    Orszag-Tang rates at 32^3). The pair loops cost in proportion to K (all rates at
+    32^3: 0.0887 s with K = 80, 0.0845 s with 76, 0.0811 s with 72 and 1,664 spilled
+    pairs, 0.0908 s with 64 and 116,864 spilled), so K follows the counts in steps of 4
+    instead of rounding up with a blanket margin."""
     if len(counts) == 0:
-        return 8
+        return multiple
     top = int(counts.max())
-    candidates = np.arange(8, top + 8, 8)
+    candidates = np.arange(multiple, top + multiple, multiple)
     sorted_counts = np.sort(counts)
     tail = np.concatenate([np.cumsum(sorted_counts[::-1])[::-1], [0]])
     first_above = np.searchsorted(sorted_counts, candidates, side="right")
     spilled = tail[first_above] - candidates * (len(counts) - first_above)
     cost = len(counts) * candidates + spill_cost * spilled
-    k = 1.1 * float(candidates[int(np.argmin(cost))])
-    return max(8, int(math.ceil(min(k, top) / 8) * 8))
+    k = int(candidates[int(np.argmin(cost))]) + headroom * multiple
+    return max(multiple, min(k, int(math.ceil(top / multiple)) * multiple))
 
 
 def grown_capacity(required: int, multiple: int = 8) -> int:

@@ -239,3 +239,47 @@ def test_validity_tracks_displacement_and_h_growth():
     # Moving the whole set across the periodic boundary by a tiny shift stays valid.
     shifted = (x + 1e-4 * skin.min()) % 1.0
     assert bool(is_valid(nbr, jnp.asarray(shifted), jnp.asarray(h), box, SUPPORT))
+
+
+def test_run_lists_keep_one_shape_after_settling():
+    """The run's first list is built with its lasting row and flat-list lengths (chosen
+    from the solved h, not the set-up's guess), so every list of the run has one shape
+    and the step compiles once; the rows still hold every pair (the spill is listed)."""
+    from jaxspmhd.driver import Run
+    from jaxspmhd.problems import build_setup
+
+    setup = build_setup("orszag-tang", n=8, nz=0, dtype="float64")
+    run = Run(setup, None, progress=False)
+    shapes, build = [], run.nbrs.build
+
+    def recording_build(state, t_stop=None):
+        nbr = build(state, t_stop)
+        shapes.append((nbr.capacity, nbr.extra_capacity))
+        # K follows the counts: no longer than the longest row rounded up to 4.
+        assert nbr.capacity <= int(np.ceil(int(nbr.required_capacity) / 4)) * 4
+        assert listed_pairs(nbr) >= brute_force_pairs(
+            np.asarray(run.nbrs.predict(state, t_stop))
+            if t_stop is not None
+            else np.asarray(state.position),
+            np.asarray(state.smoothing_length),
+            run.config.box,
+            SUPPORT,
+        )
+        return nbr
+
+    start = run.steps(0)
+    run.nbrs.build = recording_build
+    run.steps(4, start)
+    assert len(shapes) >= 4 and len(set(shapes)) == 1, shapes
+
+
+def test_row_capacity_follows_the_counts_in_steps_of_four():
+    from jaxspmhd.neighbours import row_capacity
+
+    # Optimum 68 (10 rows spill 8 pairs each, 4 slots a pair), plus one step of 4.
+    assert row_capacity(np.array([68] * 990 + [76] * 10)) == 72
+    # Never longer than the longest row rounded up to a multiple of 4.
+    assert row_capacity(np.full(100, 56)) == 56
+    assert row_capacity(np.full(100, 57)) == 60
+    # Many long rows: K covers them rather than spilling.
+    assert row_capacity(np.array([60] * 500 + [76] * 500)) == 76

@@ -38,9 +38,9 @@ DEFAULTS = {
     "reevaluate_density": False,
     "batch_size": 2048,
     # Lists are built at the next step's drifted positions, so the skin only covers h
-    # changes: 0.05 (K = 80 at 32^3) measured 0.34 s per step against 0.47 s for 0.1
-    # and 0.2 (README, Performance).
-    "skin": 0.05,
+    # changes (at most 0.84% per step over 300 steps at 32^3): 0.02 gives K = 72 where
+    # 0.05 gives 80, and the pair loops cost in proportion to K (README, Performance).
+    "skin": 0.02,
 }
 
 
