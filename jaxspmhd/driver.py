@@ -9,7 +9,6 @@ snapshots already written.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time as wallclock
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,7 +63,7 @@ class NeighbourManager:
     def build(self, state: State, t_stop=None) -> NeighbourList:
         """A list for ``state`` with the manager's shapes. Shapes change (and the step
         recompiles) only when the spilled pairs outgrow the flat list or exceed half a
-        pair per particle (then the rows grow to 15% above the longest one), so a
+        pair per particle (then the rows grow to the length the counts call for), so a
         deforming flow settles on one shape after a few builds.
 
         With ``t_stop`` (and the manager's ``predict(state, t_stop)``, the next step's
@@ -88,10 +87,18 @@ class NeighbourManager:
             )
             spill = int(nbr.extra_pairs)
             if spill > n // 2:
-                wide = int(math.ceil(1.15 * int(nbr.required_capacity) / 8) * 8)
-                if nbr.capacity < wide:
-                    self.capacity = wide
-                    continue
+                # The rows grow to the length the counts now call for
+                # (neighbours.row_capacity), by at least one step of 4.
+                counted = build_neighbour_list(
+                    position,
+                    state.smoothing_length,
+                    self.config.box,
+                    self.config.kernel.support,
+                    self.skin,
+                    method=self.config.neighbour_search,
+                )
+                self.capacity = max(counted.capacity, nbr.capacity + 4)
+                continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
                 # Room for the spill to double, and at least for the half pair per

@@ -261,7 +261,8 @@ def row_capacity(
     counts: np.ndarray, spill_cost: float = 4.0, multiple: int = 4, headroom: int = 1
 ) -> int:
     """Row length K for the padded matrix minimising N K + spill_cost * (pairs beyond K),
-    plus ``headroom`` steps of ``multiple`` for the counts to drift into.
+    plus ``headroom`` steps of ``multiple`` for the counts to drift into (a lattice's
+    equal counts spread as soon as the particles move).
 
     A padded slot costs one pair evaluation whether used or not; a spilled pair costs
     about ``spill_cost`` of them (its own gather and a segment sum: 2.3-5 measured on the
@@ -278,8 +279,7 @@ def row_capacity(
     first_above = np.searchsorted(sorted_counts, candidates, side="right")
     spilled = tail[first_above] - candidates * (len(counts) - first_above)
     cost = len(counts) * candidates + spill_cost * spilled
-    k = int(candidates[int(np.argmin(cost))]) + headroom * multiple
-    return max(multiple, min(k, int(math.ceil(top / multiple)) * multiple))
+    return int(candidates[int(np.argmin(cost))]) + headroom * multiple
 
 
 def grown_capacity(required: int, multiple: int = 8) -> int:

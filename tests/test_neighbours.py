@@ -4,7 +4,12 @@ import pytest
 
 from jaxspmhd.box import Box
 from jaxspmhd.driver import NeighbourManager
-from jaxspmhd.neighbours import brute_force_pairs, build_neighbour_list, is_valid
+from jaxspmhd.neighbours import (
+    brute_force_pairs,
+    build_neighbour_list,
+    is_valid,
+    row_capacity,
+)
 from jaxspmhd.state import Config
 
 SUPPORT, SKIN = 2.0, 0.1
@@ -139,8 +144,8 @@ def test_long_rows_spill_into_flat_list_and_regrow(method):
     fitted = short_rows(int(small.extra_pairs))
     assert not fitted.overflowed and listed_pairs(fitted) == expected
     # The manager regrows a small flat list and keeps the rows while the spill stays
-    # below half a pair per particle; beyond that it widens the rows to 15% above the
-    # longest one. Either way no pair is lost.
+    # below half a pair per particle; beyond that it widens the rows to the length the
+    # counts call for. Either way no pair is lost.
     from jaxspmhd.problems.base import make_state
 
     state = make_state(
@@ -157,7 +162,12 @@ def test_long_rows_spill_into_flat_list_and_regrow(method):
     assert listed_pairs(nbr) == expected
     manager = NeighbourManager(config, capacity=8, extra_capacity=16)
     nbr = manager.build(state)
-    assert nbr.capacity == int(np.ceil(1.15 * counts[-1] / 8) * 8)
+    # Grown to what the counts call for, then by steps of 4 until at most half a pair
+    # per particle spills.
+    expected_k = max(row_capacity(counts), 12)
+    while np.maximum(counts - expected_k, 0).sum() > len(x) // 2:
+        expected_k += 4
+    assert nbr.capacity == expected_k
     assert not nbr.overflowed and listed_pairs(nbr) == expected
 
 
@@ -255,8 +265,8 @@ def test_run_lists_keep_one_shape_after_settling():
     def recording_build(state, t_stop=None):
         nbr = build(state, t_stop)
         shapes.append((nbr.capacity, nbr.extra_capacity))
-        # K follows the counts: no longer than the longest row rounded up to 4.
-        assert nbr.capacity <= int(np.ceil(int(nbr.required_capacity) / 4)) * 4
+        # K follows the counts: the longest row rounded up to 4, plus at most a step.
+        assert nbr.capacity <= int(np.ceil(int(nbr.required_capacity) / 4)) * 4 + 4
         assert listed_pairs(nbr) >= brute_force_pairs(
             np.asarray(run.nbrs.predict(state, t_stop))
             if t_stop is not None
@@ -274,12 +284,10 @@ def test_run_lists_keep_one_shape_after_settling():
 
 
 def test_row_capacity_follows_the_counts_in_steps_of_four():
-    from jaxspmhd.neighbours import row_capacity
-
     # Optimum 68 (10 rows spill 8 pairs each, 4 slots a pair), plus one step of 4.
     assert row_capacity(np.array([68] * 990 + [76] * 10)) == 72
-    # Never longer than the longest row rounded up to a multiple of 4.
-    assert row_capacity(np.full(100, 56)) == 56
-    assert row_capacity(np.full(100, 57)) == 60
+    # Equal counts: the longest row rounded up to a multiple of 4, plus one step.
+    assert row_capacity(np.full(100, 56)) == 60
+    assert row_capacity(np.full(100, 59)) == 64
     # Many long rows: K covers them rather than spilling.
-    assert row_capacity(np.array([60] * 500 + [76] * 500)) == 76
+    assert row_capacity(np.array([60] * 500 + [76] * 500)) == 80
