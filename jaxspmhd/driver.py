@@ -74,30 +74,26 @@ class NeighbourManager:
         position = state.position
         if t_stop is not None and self.predict is not None:
             position = self.predict(state, t_stop)
-        while True:
-            nbr = build_neighbour_list(
+
+        def search(capacity, extra_capacity):
+            return build_neighbour_list(
                 position,
                 state.smoothing_length,
                 self.config.box,
                 self.config.kernel.support,
                 self.skin,
-                self.capacity,
-                self.extra_capacity,
+                capacity,
+                extra_capacity,
                 method=self.config.neighbour_search,
             )
+
+        while True:
+            nbr = search(self.capacity, self.extra_capacity)
             spill = int(nbr.extra_pairs)
             if spill > n // 2:
                 # The rows grow to the length the counts now call for
                 # (neighbours.row_capacity), by at least one step of 4.
-                counted = build_neighbour_list(
-                    position,
-                    state.smoothing_length,
-                    self.config.box,
-                    self.config.kernel.support,
-                    self.skin,
-                    method=self.config.neighbour_search,
-                )
-                self.capacity = max(counted.capacity, nbr.capacity + 4)
+                self.capacity = max(search(None, None).capacity, nbr.capacity + 4)
                 continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
