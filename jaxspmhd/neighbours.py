@@ -273,7 +273,7 @@ def row_capacity(
     if len(counts) == 0:
         return multiple
     top = int(counts.max())
-    candidates = np.arange(multiple, top + multiple, multiple)
+    candidates = np.arange(multiple, top + multiple + 1, multiple)  # >= 1 entry
     sorted_counts = np.sort(counts)
     tail = np.concatenate([np.cumsum(sorted_counts[::-1])[::-1], [0]])
     first_above = np.searchsorted(sorted_counts, candidates, side="right")

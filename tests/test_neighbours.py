@@ -289,5 +289,7 @@ def test_row_capacity_follows_the_counts_in_steps_of_four():
     # Equal counts: the longest row rounded up to a multiple of 4, plus one step.
     assert row_capacity(np.full(100, 56)) == 60
     assert row_capacity(np.full(100, 59)) == 64
+    # No neighbours at all (isolated particles): the shortest row, plus one step.
+    assert row_capacity(np.zeros(10, dtype=int)) == 8
     # Many long rows: K covers them rather than spilling.
     assert row_capacity(np.array([60] * 500 + [76] * 500)) == 80
