@@ -252,9 +252,9 @@ def test_validity_tracks_displacement_and_h_growth():
 
 
 def test_run_lists_keep_one_shape_after_settling():
-    """The run's first list is built with its lasting row and flat-list lengths (chosen
-    from the solved h, not the set-up's guess), so every list of the run has one shape
-    and the step compiles once; the rows still hold every pair (the spill is listed)."""
+    """Every list of a run has one shape (the first is rebuilt with its lasting
+    flat-list length), so the step compiles once; K stays within one step of 4 above
+    the longest row, and each list holds every interacting pair."""
     from jaxspmhd.driver import Run
     from jaxspmhd.problems import build_setup
 
