@@ -33,7 +33,7 @@ from .neighbours import NeighbourList, build_neighbour_list, grown_capacity, is_
 from .problems import Setup
 from .schemes import HYDRO
 from .state import Config, Params, State
-from .validation import check_state
+from .validation import check_scheme, check_state
 
 
 class SimulationError(RuntimeError):
@@ -203,6 +203,7 @@ class Run:
             config, predict=lambda s, t: drift(s, self.params, jnp.asarray(t, s.time.dtype))
         )
         scheme_obj = setup.scheme if setup.scheme is not None else HYDRO
+        check_scheme(scheme_obj, self.params)
         self.scheme_obj = scheme_obj
         self.scheme = scheme_obj.name
         self._step = make_step(config, scheme_obj)

@@ -249,6 +249,13 @@ class VectorPotential:
       c_h = cleaning_speed x fast speed, div A from Eq. 7,
     B = curl A (SPH curl with Omega), smoothed with Eq. 10 for the force when ``smooth``
     (one loop for the curl, one for the smoothing and div B).
+
+    ``diffusion``: whether the force loop sums the Laplacian of Eq. 11-12. Default on,
+    so the rates stay differentiable in eta at eta = 0; off only for runs without
+    diffusion (the set-ups' ``diffusion=auto`` with eta = 0, where the term is zero):
+    its three sums measured 4-9% of the Orszag-Tang rates at 32^3 and 10% at 64^3
+    (float32, min of alternating calls: 0.1274 -> 0.1218 s and 0.783 -> 0.702 s).
+    :class:`jaxspmhd.driver.Run` refuses a run with it off and eta non-zero.
     """
 
     name: str = "vector-potential"
@@ -257,6 +264,7 @@ class VectorPotential:
     linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     resistivity: bool = False
     resistivity_switch: bool = False
+    diffusion: bool = True
     magnetic = True
 
     def _gradient(self, dtype):
@@ -328,9 +336,11 @@ class VectorPotential:
             advect = jnp.sum(a["v"][:, None] * a_ab, axis=0)
         rate = b["m"] * (advect - phi_ab) * grad
         div = b["m"] * jnp.sum(a_ab * grad, axis=0)
-        rho_ab = 0.5 * (a["rho"] + b["rho"])
-        # Diffusion acts on the periodic part only: exact for the linear part G x.
-        lap = (b["m"] / rho_ab**2 * geom.dw_a * geom.inv_r) * (a["A"][:, None] - b["A"])
+        lap = None
+        if self.diffusion:
+            rho_ab = 0.5 * (a["rho"] + b["rho"])
+            # Diffusion acts on the periodic part only: exact for the linear part G x.
+            lap = (b["m"] / rho_ab**2 * geom.dw_a * geom.inv_r) * (a["A"][:, None] - b["A"])
         resistive = resistive_pair(a, b, geom, "A") if self.resistivity else None
         return rate, div, lap, resistive
 
@@ -340,7 +350,9 @@ class VectorPotential:
         eta = jnp.broadcast_to(params.eta, dens.density.shape)
         norm = dens.omega * dens.density
         div_a = -div / norm
-        da = -rate / norm[:, None] + (2.0 * eta * dens.density)[:, None] * lap
+        da = -rate / norm[:, None]
+        if lap is not None:
+            da = da + (2.0 * eta * dens.density)[:, None] * lap
         heating = jnp.zeros_like(state.cleaning)
         if resistive is not None:
             # Heating from the B differences: the Ohmic loss of the same diffusion to

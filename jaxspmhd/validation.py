@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .state import Config, State
+from .state import Config, Params, State
 
 
 class InputError(ValueError):
@@ -65,3 +65,17 @@ def check_state(state: State, config: Config) -> None:
                 f"supports (2 x {config.kernel.support} x h_max = {need}); enlarge the box "
                 f"or raise the resolution"
             )
+
+
+def check_scheme(scheme, params: Params) -> None:
+    """Raise InputError when the parameters ask for a term the scheme leaves out: a
+    vector potential built without diffusion (``diffusion=False``) and eta != 0."""
+    if getattr(scheme, "diffusion", True):
+        return
+    eta = np.asarray(params.eta)
+    if np.any(eta != 0):
+        raise InputError(
+            f"eta = {float(np.max(np.abs(eta)))} but the {scheme.name} scheme was built "
+            "without the diffusion term (diffusion=False); use the option "
+            "diffusion=auto or on"
+        )

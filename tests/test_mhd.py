@@ -12,6 +12,7 @@ from jaxspmhd.neighbours import build_neighbour_list
 from jaxspmhd.problems import build_setup
 from jaxspmhd.problems.base import Setup
 from jaxspmhd.schemes import DirectInduction, VectorPotential
+from jaxspmhd.validation import InputError
 
 B0 = np.array([0.3, -0.4, 0.5])
 V0 = np.array([0.7, 0.2, -0.4])
@@ -138,6 +139,32 @@ def test_grad_wrt_eta_matches_finite_differences():
     print(f"dE_mag/deta: grad {grad:.10e}, central difference {fd:.10e}")
     assert grad < 0, "diffusion must remove magnetic energy"
     assert abs(grad - fd) <= 1e-5 * abs(fd), f"grad {grad} vs finite difference {fd}"
+
+
+def test_diffusion_option_follows_eta_and_leaves_the_rates_at_eta_zero():
+    """``diffusion=auto`` leaves the eta lap A sums out exactly when eta = 0, where they
+    do not change the rates; a run with them out and eta != 0 is refused."""
+    common = {"n": 16, "nz": 6, "dtype": "float64"}
+    off = build_setup("orszag-tang", **common)
+    assert off.scheme.diffusion is False
+    assert build_setup("orszag-tang", eta=0.01, **common).scheme.diffusion is True
+    on = build_setup("orszag-tang", diffusion="on", **common)
+    assert on.scheme.diffusion is True
+    state, config, params = on.state, on.config, on.params
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, skin=0.5
+    )
+    with_lap = initialise(config, params, state, nbr, on.scheme)
+    without = initialise(config, params, state, nbr, off.scheme)
+    for field in ("magnetic_rate", "cleaning_rate", "acceleration", "energy_rate"):
+        np.testing.assert_array_equal(
+            np.asarray(getattr(without, field)), np.asarray(getattr(with_lap, field))
+        )
+    off.params = off.params.replace(eta=jnp.asarray(0.01))
+    with pytest.raises(InputError, match="eta = 0.01.*diffusion=False"):
+        Run(off, None, progress=False)
+    with pytest.raises(InputError, match="diffusion='maybe'"):
+        build_setup("orszag-tang", diffusion="maybe", **common)
 
 
 def abc_flow(x, t, params):

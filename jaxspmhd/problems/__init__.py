@@ -100,6 +100,13 @@ def with_scheme(setup: Setup, options: dict[str, Any]) -> Setup:
             extra["resistivity"] = choice == "on"
         extra["resistivity_switch"] = bool(options.get("resistivity_switch", False))
     if name == "vector-potential":
+        diffusion = str(options.get("diffusion", "auto"))
+        if diffusion not in ("auto", "on", "off"):
+            raise InputError(f"option diffusion={diffusion!r}: expected auto, on or off")
+        if diffusion == "auto":
+            extra["diffusion"] = float(options.get("eta", 0.0)) != 0.0
+        else:
+            extra["diffusion"] = diffusion == "on"
         extra |= {
             "galilean": bool(options["galilean"]),
             "smooth": bool(options["smooth_field"]),

@@ -58,6 +58,9 @@ COMMON_OPTIONS: dict[str, Any] = {
     # potential), "on" or "off"; the switch scales alpha_b by h |grad B| / |B|
     "resistivity": "auto",
     "resistivity_switch": False,
+    # vector potential: the eta lap A sums of Eq. 11-12, "auto" (on when eta != 0),
+    # "on" (also for eta = 0, so the run can be differentiated in eta) or "off"
+    "diffusion": "auto",
 }
 
 
