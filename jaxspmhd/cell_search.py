@@ -196,12 +196,13 @@ def _wrap_flags(cells, periodic, reach):
 
 
 @numba.njit(parallel=True, cache=True)
-def _rows(grid, wrap, k, max_candidates, n_blocks, reach):
-    """Padded rows (N, k), padded with N and in candidate order, and the full counts."""
+def _rows(grid, wrap, matrix, max_candidates, n_blocks, reach):
+    """Fill ``matrix`` (N, k) with each row's neighbours in candidate order, padded with
+    N (every row is written, so it may come uninitialised); returns the full counts."""
     sorted_, order, start, cells = grid[0], grid[1], grid[2], grid[3]
     n = sorted_.shape[1]
+    k = matrix.shape[1]
     n_cells = cells[0] * cells[1] * cells[2]
-    matrix = np.full((n, k), n, np.int32)
     counts = np.zeros(n, np.int64)
     n_blocks = min(n_cells, n_blocks)
     for blk in numba.prange(n_blocks):
@@ -216,8 +217,10 @@ def _rows(grid, wrap, k, max_candidates, n_blocks, reach):
                 count = _hits(a, ids, inside, m, hits)
                 for t in range(min(count, k)):
                     matrix[a, t] = hits[t]
+                for t in range(count, k):
+                    matrix[a, t] = n
                 counts[a] = count
-    return matrix, counts
+    return counts
 
 
 @numba.njit(parallel=True, cache=True)
@@ -236,6 +239,32 @@ def _overflow(grid, wrap, k, max_candidates, cell_of, slot_of, over, first, reac
             rows[first[i] + t - k] = a
             cols[first[i] + t - k] = hits[t]
     return rows, cols
+
+
+def aligned_empty(shape, dtype, alignment: int = 64) -> np.ndarray:
+    """An uninitialised array whose data start on an ``alignment``-byte boundary:
+    ``jax.device_put`` then hands it to the CPU device without a copy (a 75 MB
+    neighbour matrix at 64^3: 0.023-0.030 s to copy)."""
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape)) * dtype.itemsize
+    raw = np.empty(nbytes + alignment, np.uint8)
+    offset = (-raw.ctypes.data) % alignment
+    return raw[offset : offset + nbytes].view(dtype).reshape(shape)
+
+
+@numba.njit(parallel=True, cache=True)
+def shift_into_box(x, lower, size, top, periodic):
+    """x - lower with periodic axes wrapped into [0, size) (a particle's image
+    index is any integer), every value at most ``top``; float64 (N, 3)."""
+    n = x.shape[0]
+    out = np.empty((n, 3))
+    for i in numba.prange(n):
+        for k in range(3):
+            c = x[i, k] - lower[k]
+            if periodic[k]:
+                c -= size[k] * np.floor(c / size[k])
+            out[i, k] = min(c, top[k])
+    return out
 
 
 def cell_search(
@@ -279,9 +308,12 @@ def cell_search(
     )
     blocks = 64 * numba.get_num_threads()
     if capacity is None:
-        _, counts = _rows(grid, wrap, 0, max_candidates, blocks, reach)
+        counts = _rows(
+            grid, wrap, np.empty((n, 0), np.int32), max_candidates, blocks, reach
+        )
         capacity = int(capacity_of(counts))
-    matrix, counts = _rows(grid, wrap, int(capacity), max_candidates, blocks, reach)
+    matrix = aligned_empty((n, int(capacity)), np.int32)
+    counts = _rows(grid, wrap, matrix, max_candidates, blocks, reach)
     over = np.nonzero(counts > capacity)[0]
     first = np.zeros(len(over) + 1, np.int64)
     np.cumsum(counts[over] - capacity, out=first[1:])
