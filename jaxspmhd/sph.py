@@ -82,9 +82,18 @@ def pair_sum(
     def pair_terms(a, x_a, row):
         """Masked pair terms of particle a with the ids in ``row`` (K,)."""
         valid = row < n
-        j = jnp.where(valid, row, 0)  # gathers clamp; masked below anyway
-        b = tree_map(lambda f: jnp.moveaxis(f[j], 0, -1), particles)
-        dx = box.minimum_image(x_a[None, :] - position[j]).T
+        # Unsigned ids gathered in clip mode: padded slots (id n) read particle n - 1
+        # and are masked below. Signed ids would first be wrapped (a compare, add and
+        # select per gathered field and slot) and a clamp to 0 adds a select: without
+        # both the Orszag-Tang rates took 4-6% less time at 32^3 and 64^3 (vector
+        # potential, float32; the same sums).
+        j = row.astype(jnp.uint32)
+
+        def gather(f):
+            return jnp.take(f, j, axis=0, mode="clip")
+
+        b = tree_map(lambda f: jnp.moveaxis(gather(f), 0, -1), particles)
+        dx = box.minimum_image(x_a[None, :] - gather(position)).T
         r2 = jnp.where(valid, jnp.sum(dx * dx, axis=0), 1.0)
         r = jnp.sqrt(jnp.maximum(r2, tiny))
         terms = pair_term(a, b, Pair(dx, r))
@@ -110,7 +119,7 @@ def pair_sum(
 
     # Pairs beyond the padded rows: each is a row of length one, reduced onto its
     # particle with segment sums (rows padded with id n are dropped).
-    safe_rows = jnp.where(extra_rows < n, extra_rows, 0)
+    safe_rows = jnp.where(extra_rows < n, extra_rows, 0).astype(jnp.uint32)
 
     def one_pair(args):
         a, x_a, col = args
