@@ -85,8 +85,9 @@ def pair_sum(
         # Unsigned ids gathered in clip mode: padded slots (id n) read particle n - 1
         # and are masked below. Signed ids would first be wrapped (a compare, add and
         # select per gathered field and slot) and a clamp to 0 adds a select: without
-        # both the Orszag-Tang rates took 4-6% less time at 32^3 and 64^3 (vector
-        # potential, float32; the same sums).
+        # both the Orszag-Tang rates took 6% and 8% less time at 32^3 and 64^3 (vector
+        # potential, float32, min of alternating calls: 0.1015 -> 0.0954 s and
+        # 0.6945 -> 0.6369 s; the same sums).
         j = row.astype(jnp.uint32)
 
         def gather(f):
