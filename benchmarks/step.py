@@ -10,7 +10,8 @@ default) and precision, in a fresh subprocess (so peak memory and x64 mode are i
   iteration, the neighbour rebuilds the skin check asks for and the host round trips are
   all in: wall and CPU seconds per step, particle updates per wall- and CPU-second,
   builds and their share of the time. Compilation (and the initial h solve) is done
-  before, by a warm-up run of the same steps, and reported separately;
+  before, by a warm-up run of the same steps, and reported separately
+  (``compile_seconds``: the warm-up less the timed run; ``warmup_seconds``: all of it);
 - the parts, on one fixed list (median of ``--repeats`` calls each): the density loops
   with the h iteration, the scheme's field loops (vector potential: curl, smoothing and
   div B), the force and induction loop, and the integration (the step minus its rates);
@@ -142,7 +143,7 @@ def measure(
     # Warm-up: the same run once, so every shape the lists take (and so every
     # compilation) happens before the timed repeat of the identical trajectory.
     jax.block_until_ready(run.steps(steps, start))
-    compile_seconds = time.perf_counter() - t0
+    warmup_seconds = time.perf_counter() - t0
     builds0, build_s0 = run.nbrs.builds, run.nbrs.build_seconds
     c0, t0 = time.process_time(), time.perf_counter()
     end = jax.block_until_ready(run.steps(steps, start))
@@ -169,7 +170,10 @@ def measure(
         "cpu_seconds_per_step": cpu / steps,
         "particle_updates_per_s": n_particles * steps / wall,
         "particle_updates_per_cpu_s": n_particles * steps / cpu,
-        "compile_seconds": compile_seconds,
+        # The warm-up (initial h solve and the same steps) less the timed repeat: the
+        # compilations and the settling.
+        "compile_seconds": max(warmup_seconds - wall, 0.0),
+        "warmup_seconds": warmup_seconds,
         "neighbour_builds": builds,
         "steps_per_build": steps / max(builds, 1),
         "neighbour_build_seconds": build_seconds / max(builds, 1),
