@@ -41,6 +41,16 @@ class Pair(NamedTuple):
     r: jax.Array  # (K,) |dx|, clamped away from zero where unused
 
 
+def _gather(field, ids):
+    """``field[ids]`` for ids that may hold the padding id N: unsigned ids gathered in
+    clip mode, so padded entries read particle N - 1 (the callers mask them). Signed
+    ids would first be wrapped (a compare, add and select per gathered field and slot)
+    and a clamp to 0 adds a select: without both the Orszag-Tang rates took 6% and 8%
+    less time at 32^3 and 64^3 (vector potential, float32, min of alternating calls:
+    0.1015 -> 0.0954 s and 0.6945 -> 0.6369 s; the same sums)."""
+    return jnp.take(field, ids.astype(jnp.uint32), axis=0, mode="clip")
+
+
 def pair_sum(
     pair_term: Callable[[PyTree, PyTree, Pair], PyTree],
     particles: PyTree,
@@ -81,20 +91,9 @@ def pair_sum(
 
     def pair_terms(a, x_a, row):
         """Masked pair terms of particle a with the ids in ``row`` (K,)."""
-        valid = row < n
-        # Unsigned ids gathered in clip mode: padded slots (id n) read particle n - 1
-        # and are masked below. Signed ids would first be wrapped (a compare, add and
-        # select per gathered field and slot) and a clamp to 0 adds a select: without
-        # both the Orszag-Tang rates took 6% and 8% less time at 32^3 and 64^3 (vector
-        # potential, float32, min of alternating calls: 0.1015 -> 0.0954 s and
-        # 0.6945 -> 0.6369 s; the same sums).
-        j = row.astype(jnp.uint32)
-
-        def gather(f):
-            return jnp.take(f, j, axis=0, mode="clip")
-
-        b = tree_map(lambda f: jnp.moveaxis(gather(f), 0, -1), particles)
-        dx = box.minimum_image(x_a[None, :] - gather(position)).T
+        valid = row < n  # padded slots are masked below
+        b = tree_map(lambda f: jnp.moveaxis(_gather(f, row), 0, -1), particles)
+        dx = box.minimum_image(x_a[None, :] - _gather(position, row)).T
         r2 = jnp.where(valid, jnp.sum(dx * dx, axis=0), 1.0)
         r = jnp.sqrt(jnp.maximum(r2, tiny))
         terms = pair_term(a, b, Pair(dx, r))
@@ -119,17 +118,16 @@ def pair_sum(
         return total
 
     # Pairs beyond the padded rows: each is a row of length one, reduced onto its
-    # particle with segment sums (rows padded with id n are dropped).
-    safe_rows = jnp.where(extra_rows < n, extra_rows, 0).astype(jnp.uint32)
-
+    # particle with segment sums (rows padded with id n are dropped; their padded
+    # columns make the terms zero anyway).
     def one_pair(args):
         a, x_a, col = args
         return pair_terms(a, x_a, col[None])
 
-    a_fields = tree_map(lambda f: f[safe_rows], particles)
+    a_fields = tree_map(lambda f: _gather(f, extra_rows), particles)
     extra = lax.map(
         one_pair,
-        (a_fields, position[safe_rows], extra_cols),
+        (a_fields, _gather(position, extra_rows), extra_cols),
         batch_size=min(batch_size, extra_rows.shape[0]),
     )
 
