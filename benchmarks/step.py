@@ -19,9 +19,12 @@ default) and precision, in a fresh subprocess (so peak memory and x64 mode are i
   step), peak resident memory and the memory per particle above the process baseline.
 
 Memory: the process's peak resident memory above its baseline (after importing JAX),
-which includes compilation and the host-side neighbour search, and XLA's own account of
-the compiled step (arguments + outputs + temporaries - aliased buffers), the memory the
-forward step needs on the device.
+which includes compilation and the host-side neighbour search (on a GPU, the device's
+peak from its allocator instead), and XLA's own account of the driver's compiled chunk
+of steps (arguments + outputs + temporaries - the donated state the result is written
+over), the memory the forward step needs on the device. ``largest_n_particles``
+extrapolates the peak per particle linearly to the device's memory (physical memory on
+the CPU).
 
 ``--markdown`` prints the README table of the results.
 """
@@ -60,6 +63,15 @@ def rss_mib() -> float:
     return float("nan")
 
 
+def memory_limit_bytes(device) -> tuple[int | None, int]:
+    """(peak bytes in use, bytes available) of ``device``: the allocator's account on a
+    GPU; on the CPU, where JAX keeps no such account, (None, physical memory)."""
+    stats = device.memory_stats() if hasattr(device, "memory_stats") else None
+    if stats and "bytes_limit" in stats:
+        return stats.get("peak_bytes_in_use"), int(stats["bytes_limit"])
+    return None, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
 def median_seconds(fn, repeats: int) -> float:
     import jax
     import numpy as np
@@ -89,7 +101,11 @@ def time_parts(run, state, nbr, repeats: int) -> dict:
     rates = jax.jit(lambda s, nb: compute_rates(config, params, s, nb, s.time, scheme))
     t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
     step = jax.jit(run._step)
-    memory = step.lower(state, params, nbr, t_inf).compile().memory_analysis()
+    # Memory of what the driver runs: its compiled chunk of steps, which donates the
+    # state (the result is written over it).
+    stop = jnp.asarray(np.iinfo(np.int32).max, dtype=jnp.int32)
+    chunk = run._advance.lower(state, params, nbr, t_inf, stop).compile()
+    memory = chunk.memory_analysis()
     step_bytes = None
     if memory is not None:
         step_bytes = (
@@ -157,6 +173,14 @@ def measure(
     parts = time_parts(run, start, nbr, repeats)
     loops = pair_loops(run.config, run.scheme_obj)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    device = jax.devices()[0]
+    device_peak, memory_limit = memory_limit_bytes(device)
+    # Memory per particle that bounds N: the device's peak on a GPU, the process's
+    # peak above its baseline on the CPU (compilation and host search included).
+    if device_peak is not None:
+        per_particle = device_peak / n_particles
+    else:
+        per_particle = (peak - baseline) * 2**20 / n_particles
     return {
         "problem": problem,
         "scheme": scheme,
@@ -187,8 +211,12 @@ def measure(
         "baseline_rss_mib": baseline,
         "bytes_per_particle": (peak - baseline) * 2**20 / n_particles,
         "step_bytes_per_particle": (parts["step_bytes"] or 0) / n_particles,
+        "device_peak_bytes": device_peak,
+        "memory_limit_bytes": memory_limit,
+        # Linear extrapolation of the measured memory per particle to the memory there.
+        "largest_n_particles": int(memory_limit / per_particle),
         "jax_version": jax.__version__,
-        "device": str(jax.devices()[0]),
+        "device": str(device),
         "cpu_count": os.cpu_count(),
     }
 
@@ -197,10 +225,14 @@ def markdown_table(rows: list[dict]) -> str:
     head = (
         "| scheme | N | dtype | s / step | updates / s | per CPU-s | steps / build | "
         "build share | density | field | force + induction | integration | "
-        "pairs / s | KiB / particle (step, process) |\n" + "|---" * 14 + "|"
+        "pairs / s | KiB / particle (step, peak) |\n" + "|---" * 14 + "|"
     )
     lines = [head]
     for r in rows:
+        # The peak: the device's on a GPU, the process's above its baseline on the CPU.
+        peak = r["bytes_per_particle"]
+        if r.get("device_peak_bytes") is not None:
+            peak = r["device_peak_bytes"] / r["n_particles"]
         lines.append(
             f"| {r['scheme']} | {r['n']}^3 | {r['dtype']} | {r['seconds_per_step']:.3f} | "
             f"{r['particle_updates_per_s']:,.0f} | "
@@ -209,8 +241,22 @@ def markdown_table(rows: list[dict]) -> str:
             f"{r['density_seconds']:.3f} | {r['field_seconds']:.3f} | "
             f"{r['force_induction_seconds']:.3f} | {r['integration_seconds']:.3f} | "
             f"{r['pair_interactions_per_s']:.2e} | "
-            f"{r['step_bytes_per_particle'] / 1024:.2f}, "
-            f"{r['bytes_per_particle'] / 1024:.2f} |"
+            f"{r['step_bytes_per_particle'] / 1024:.2f}, {peak / 1024:.2f} |"
+        )
+    # Fixed costs (compilation, buffers) dominate small runs, so the largest N is
+    # extrapolated from each scheme and precision's largest run only.
+    largest = {}
+    for r in rows:
+        key = (r["scheme"], r["dtype"])
+        if r.get("largest_n_particles") and r["n"] >= largest.get(key, {}).get("n", 0):
+            largest[key] = r
+    if largest:
+        lines.append("")
+    for (scheme, dtype), r in largest.items():
+        lines.append(
+            f"- Largest N in {r['memory_limit_bytes'] / 2**30:.0f} GiB ({r['device']}), "
+            f"{scheme} {dtype}, from the {r['n']}^3 run: "
+            f"{r['largest_n_particles']:.3g} particles."
         )
     return "\n".join(lines)
 

@@ -165,6 +165,12 @@ def settle(
     )
 
 
+def _own(state: State) -> State:
+    """A copy of ``state`` that the run may donate to the compiled chunk of steps (the
+    caller's state, and a set-up's arrays that jit forwards unchanged, stay valid)."""
+    return jax.tree_util.tree_map(jnp.copy, state)
+
+
 def _non_finite_fields(state: State) -> list[tuple[str, int, int]]:
     """(field, first particle, number of particles) for every non-finite field."""
     found = []
@@ -207,8 +213,14 @@ class Run:
         self.scheme_obj = scheme_obj
         self.scheme = scheme_obj.name
         self._step = make_step(config, scheme_obj)
+        # The state is donated: the chunk of steps writes its result over the state it
+        # started from (every field has the same shape), so a run holds one state, not
+        # two. The loops below only pass states they own (see _own).
         self._advance = jax.jit(
-            lambda s, p, n, t, k: advance_while(self._step, s, p, n, t, self.chunk_steps, k)
+            lambda s, p, n, t, k: advance_while(
+                self._step, s, p, n, t, self.chunk_steps, k
+            ),
+            donate_argnums=0,
         )
         self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme_obj))
 
@@ -303,6 +315,7 @@ class Run:
             if diag:
                 diag.write(global_diagnostics(state, self.scheme_obj))
         pending = [t for t in times if t > t_now * (1 + 1e-12) + 1e-300]
+        state = _own(state)
         n = state.n_particles
         start_step = int(state.step)
         bar = _progress_bar(self.progress, float(times[-1]), t_now)
@@ -320,11 +333,12 @@ class Run:
                         nbr = self.nbrs.build(state, target)
                         steps_since_build = 0
                     c0 = wallclock.perf_counter()
-                    new, status = self._advance(state, params, nbr, target, no_limit)
+                    before = int(state.step)
+                    # state is donated: only the returned one is valid after the call.
+                    state, status = self._advance(state, params, nbr, target, no_limit)
                     status = int(status)
-                    taken = int(new.step) - int(state.step)
+                    taken = int(state.step) - before
                     compute_seconds += wallclock.perf_counter() - c0
-                    state = new
                     steps_since_build += taken
                     if diag and taken:
                         row = global_diagnostics(state, self.scheme_obj)
@@ -373,9 +387,12 @@ class Run:
             state = settle(
                 self.config, self.params, self.setup.state, self.nbrs, self._init
             )
+        if n_steps <= 0:
+            return state
+        state = _own(state)
         target = int(state.step) + n_steps
         t_inf = jnp.asarray(np.inf, dtype=state.time.dtype)
-        nbr = self.nbrs.build(state, t_inf) if n_steps > 0 else None
+        nbr = self.nbrs.build(state, t_inf)
         stop = jnp.asarray(target, dtype=jnp.int32)
         while int(state.step) < target:
             before = int(state.step)

@@ -226,10 +226,9 @@ def build_neighbour_list(
 
 
 def _device_array(value, dtype) -> jax.Array:
-    """``value`` as a device array of ``dtype``, without a copy when it is one."""
-    if isinstance(value, jax.Array) and value.dtype == dtype:
-        return value
-    return jnp.asarray(np.asarray(value).astype(dtype))
+    """A device copy of ``value`` as ``dtype``: never the caller's own buffer, which the
+    driver donates to the step while the list lives on."""
+    return jnp.array(value, dtype=dtype, copy=True)
 
 
 def _tree_rows(coords, boxsize, radius, capacity):

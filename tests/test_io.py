@@ -161,3 +161,29 @@ def test_nan_stops_run_and_keeps_last_good_state(tmp_path):
         run.execute(bad)
     assert (tmp_path / "last_good.hdf5").exists()
     assert json.loads((tmp_path / "run.json").read_text())["status"].startswith("failed")
+
+
+def test_donated_steps_leave_the_callers_state_intact(tmp_path):
+    """The driver donates the state to its compiled chunk of steps (the result is
+    written over it) but only ever a copy it owns: a state handed to ``steps`` or
+    ``execute`` stays usable, and runs from it repeat exactly."""
+    import jax
+    import jax.numpy as jnp
+
+    setup = build_setup("sound-wave", n=8, dtype="float64", t_end=0.05, n_outputs=1)
+    run = Run(setup, tmp_path, problem="sound-wave", progress=False)
+    start = run.steps(0)
+    first = run.steps(4, start)
+    again = run.steps(4, start)
+    leaves = jax.tree_util.tree_leaves
+    for a, b in zip(leaves(first), leaves(again), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    run.execute(start)  # a restart from a state the caller keeps
+    assert np.isfinite(np.asarray(start.position)).all()
+    assert np.isfinite(np.asarray(setup.state.mass)).all()
+    # The chunk does take its input: the buffers of the state passed in are reused.
+    owned = jax.tree_util.tree_map(jnp.copy, start)
+    nbr = run.nbrs.build(owned, float("inf"))
+    t_inf = jnp.asarray(np.inf, dtype=owned.time.dtype)
+    run._advance(owned, run.params, nbr, t_inf, jnp.asarray(2, jnp.int32))
+    assert owned.position.is_deleted()
