@@ -315,6 +315,11 @@ def cell_search(
     matrix = aligned_empty((n, int(capacity)), np.int32)
     counts = _rows(grid, wrap, matrix, max_candidates, blocks, reach)
     over = np.nonzero(counts > capacity)[0]
+    if len(over) == 0:
+        # No parallel launch for nothing: waking the threads costs 0.4-1.2 ms, 2-6% of
+        # a step at 16^3.
+        empty = np.zeros(0, np.int32)
+        return counts, matrix, empty, empty
     first = np.zeros(len(over) + 1, np.int64)
     np.cumsum(counts[over] - capacity, out=first[1:])
     slot_of = np.empty(n, np.int64)
