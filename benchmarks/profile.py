@@ -133,10 +133,11 @@ def main(argv=None) -> int:
         f"{args.problem} {args.scheme} n={args.n}^3 {args.dtype}: kernel time per call "
         f"of each loop (thread-summed ms), in the order they run"
     )
-    for index, (_, timed) in enumerate(sorted(loops), 1):
+    everything = sum(sum(t for t, _, _ in timed) for _, timed in loops)
+    # The short loops over the pairs spilled beyond the padded rows are left out.
+    shown = [t for _, t in sorted(loops) if sum(x for x, _, _ in t) >= 0.02 * everything]
+    for index, timed in enumerate(shown, 1):
         loop_total = sum(t for t, _, _ in timed)
-        if loop_total < 0.02 * sum(sum(t for t, _, _ in x) for _, x in loops):
-            continue  # the short loops over the spilled pairs
         kinds = collections.Counter()
         for t, name, _ in timed:
             kinds[kind_of(name)] += t
