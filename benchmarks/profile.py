@@ -80,11 +80,14 @@ def loop_bodies(hlo: str) -> dict[str, list[tuple[str, str]]]:
     return bodies
 
 
+OTHER = "other pair terms"
+
+
 def kind_of(name: str) -> str:
     for key, label in KINDS:
         if key in name:
             return label
-    return "other pair terms"
+    return OTHER
 
 
 def main(argv=None) -> int:
@@ -116,13 +119,15 @@ def main(argv=None) -> int:
     nbr = run.nbrs.build(state, float("inf"))
     config, params, scheme = run.config, run.params, run.scheme_obj
     rates = jax.jit(lambda s, nb: compute_rates(config, params, s, nb, s.time, scheme))
-    jax.block_until_ready(rates(state, nbr))
+    # One executable, traced and read: its HLO names the kernels the trace times.
+    compiled = rates.lower(state, nbr).compile()
+    jax.block_until_ready(compiled(state, nbr))
     with tempfile.TemporaryDirectory() as trace_dir:
         with jax.profiler.trace(trace_dir):
             for _ in range(args.calls):
-                jax.block_until_ready(rates(state, nbr))
+                jax.block_until_ready(compiled(state, nbr))
         total, first = kernel_times(trace_dir, args.calls)
-    bodies = loop_bodies(rates.lower(state, nbr).compile().as_text())
+    bodies = loop_bodies(compiled.as_text())
     loops = []
     for instructions in bodies.values():
         timed = [(total[n], n, s) for n, s in instructions if n in total]
@@ -143,7 +148,7 @@ def main(argv=None) -> int:
             kinds[kind_of(name)] += t
         split = ", ".join(
             f"{label} {100 * kinds[label] / loop_total:.0f}%"
-            for label in [k for _, k in KINDS] + ["other pair terms"]
+            for label in [k for _, k in KINDS] + [OTHER]
             if kinds[label]
         )
         print(f"loop {index}: {loop_total / 1000:.1f} ms ({split})")
