@@ -9,7 +9,9 @@ default) and precision, in a fresh subprocess (so peak memory and x64 mode are i
 - the run: ``--steps`` steps from t = 0 through the driver (``Run.steps``), so the h
   iteration, the neighbour rebuilds the skin check asks for and the host round trips are
   all in: wall and CPU seconds per step, particle updates per wall- and CPU-second,
-  builds and their share of the time. Compilation (and the initial h solve) is done
+  builds and their share of the time, from the median of timed runs of the same
+  trajectory (at least one, more up to ``--repeats`` while they add up to less than
+  ``--min-seconds``; ``timed_runs``). Compilation (and the initial h solve) is done
   before, by a warm-up run of the same steps, and reported separately
   (``compile_seconds``: the warm-up less the timed run; ``warmup_seconds``: all of it);
 - the parts, on one fixed list (median of ``--repeats`` calls each): the density loops
@@ -140,7 +142,14 @@ def pair_loops(config, scheme) -> int:
 
 
 def measure(
-    problem: str, scheme: str, n: int, dtype: str, steps: int, repeats: int, options
+    problem: str,
+    scheme: str,
+    n: int,
+    dtype: str,
+    steps: int,
+    repeats: int,
+    options,
+    min_seconds: float = 10.0,
 ) -> dict:
     import jax
     import numpy as np
@@ -160,13 +169,22 @@ def measure(
     # compilation) happens before the timed repeat of the identical trajectory.
     jax.block_until_ready(run.steps(steps, start))
     warmup_seconds = time.perf_counter() - t0
-    builds0, build_s0 = run.nbrs.builds, run.nbrs.build_seconds
-    c0, t0 = time.process_time(), time.perf_counter()
-    end = jax.block_until_ready(run.steps(steps, start))
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
-    builds = run.nbrs.builds - builds0
-    build_seconds = run.nbrs.build_seconds - build_s0
+    # Timed runs of the identical trajectory: at least one, then more (up to
+    # ``repeats``) while they fit ``min_seconds``; the median run is reported. One run
+    # of 50 steps at 16^3 lasts under a second, and the machine's speed drifts by tens
+    # of percent over seconds, so a single short run says little.
+    walls, cpus, build_counts, build_times = [], [], [], []
+    while not walls or (len(walls) < repeats and sum(walls) < min_seconds):
+        builds0, build_s0 = run.nbrs.builds, run.nbrs.build_seconds
+        c0, t0 = time.process_time(), time.perf_counter()
+        end = jax.block_until_ready(run.steps(steps, start))
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+        build_counts.append(run.nbrs.builds - builds0)
+        build_times.append(run.nbrs.build_seconds - build_s0)
+    middle = int(np.argsort(walls)[(len(walls) - 1) // 2])  # the median run (lower)
+    wall, cpu = walls[middle], cpus[middle]
+    builds, build_seconds = build_counts[middle], build_times[middle]
     nbr = run.nbrs.build(start, float("inf"))  # at the first step's positions
     n_particles = start.n_particles
     listed = int(np.sum(np.asarray(nbr.indices) < n_particles)) + int(nbr.extra_pairs)
@@ -189,6 +207,7 @@ def measure(
         "n_particles": n_particles,
         "dtype": dtype,
         "steps": steps,
+        "timed_runs": len(walls),
         "t_end": float(end.time),
         "seconds_per_step": wall / steps,
         "cpu_seconds_per_step": cpu / steps,
@@ -277,6 +296,12 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=50)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
+        "--min-seconds",
+        type=float,
+        default=10.0,
+        help="repeat the timed run (up to --repeats times) while the runs last less",
+    )
+    parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="problem option"
     )
     parser.add_argument("--json", help="write the results as a JSON list")
@@ -294,6 +319,7 @@ def main(argv=None) -> int:
             args.steps,
             args.repeats,
             options,
+            args.min_seconds,
         )
         print(json.dumps(row))
         return 0
@@ -314,6 +340,8 @@ def main(argv=None) -> int:
                     str(args.steps),
                     "--repeats",
                     str(args.repeats),
+                    "--min-seconds",
+                    str(args.min_seconds),
                     *[f"--set={item}" for item in args.set],
                 ]
                 row = run_fresh("benchmarks.step", args_one, dtype)

@@ -29,6 +29,11 @@ import numpy as np
 # and 0.160 against 0.163 s (64^3), within noise; reach 3 was slower (0.104 s, 32^3).
 REACH = 2
 
+# Hits beyond the row length K that the row scan keeps per row (rows longer than
+# K + SPILL_SLOTS are scanned again for the rest). At 16^3 and 24^3 the scan again
+# of every spilling row took a third of the row scan's time (Orszag-Tang builds).
+SPILL_SLOTS = 8
+
 
 @numba.njit(cache=True)
 def _bin(coords, boxsize, cells):
@@ -196,12 +201,15 @@ def _wrap_flags(cells, periodic, reach):
 
 
 @numba.njit(parallel=True, cache=True)
-def _rows(grid, wrap, matrix, max_candidates, n_blocks, reach):
+def _rows(grid, wrap, matrix, spill, max_candidates, n_blocks, reach):
     """Fill ``matrix`` (N, k) with each row's neighbours in candidate order, padded with
-    N (every row is written, so it may come uninitialised); returns the full counts."""
+    N (every row is written, so it may come uninitialised), and ``spill`` (N, S) with
+    the next S hits of the rows longer than k (only those rows are written); returns
+    the full counts."""
     sorted_, order, start, cells = grid[0], grid[1], grid[2], grid[3]
     n = sorted_.shape[1]
     k = matrix.shape[1]
+    k_spill = k + spill.shape[1]
     n_cells = cells[0] * cells[1] * cells[2]
     counts = np.zeros(n, np.int64)
     n_blocks = min(n_cells, n_blocks)
@@ -219,6 +227,8 @@ def _rows(grid, wrap, matrix, max_candidates, n_blocks, reach):
                     matrix[a, t] = hits[t]
                 for t in range(count, k):
                     matrix[a, t] = n
+                for t in range(k, min(count, k_spill)):
+                    spill[a, t - k] = hits[t]
                 counts[a] = count
     return counts
 
@@ -252,19 +262,42 @@ def aligned_empty(shape, dtype, alignment: int = 64) -> np.ndarray:
     return raw[offset : offset + nbytes].view(dtype).reshape(shape)
 
 
+@numba.njit(cache=True)
+def _shift_particle(x, i, lower, size, top, periodic, out):
+    for k in range(3):
+        c = x[i, k] - lower[k]
+        if periodic[k]:
+            c -= size[k] * np.floor(c / size[k])
+        out[i, k] = min(c, top[k])
+
+
 @numba.njit(parallel=True, cache=True)
+def _shift_parallel(x, lower, size, top, periodic):
+    out = np.empty((x.shape[0], 3))
+    for i in numba.prange(x.shape[0]):
+        _shift_particle(x, i, lower, size, top, periodic, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _shift_serial(x, lower, size, top, periodic):
+    out = np.empty((x.shape[0], 3))
+    for i in range(x.shape[0]):
+        _shift_particle(x, i, lower, size, top, periodic, out)
+    return out
+
+
+# Below this many particles the shift runs on one thread: waking the others cost more
+# than the pass (0.4 ms for 4096 particles against 0.02 ms serial).
+PARALLEL_SHIFT_MIN = 1 << 16
+
+
 def shift_into_box(x, lower, size, top, periodic):
     """x - lower with periodic axes wrapped into [0, size) (a particle's image
     index is any integer), every value at most ``top``; float64 (N, 3)."""
-    n = x.shape[0]
-    out = np.empty((n, 3))
-    for i in numba.prange(n):
-        for k in range(3):
-            c = x[i, k] - lower[k]
-            if periodic[k]:
-                c -= size[k] * np.floor(c / size[k])
-            out[i, k] = min(c, top[k])
-    return out
+    if x.shape[0] < PARALLEL_SHIFT_MIN:
+        return _shift_serial(x, lower, size, top, periodic)
+    return _shift_parallel(x, lower, size, top, periodic)
 
 
 def cell_search(
@@ -308,23 +341,32 @@ def cell_search(
     )
     blocks = 64 * numba.get_num_threads()
     if capacity is None:
-        counts = _rows(
-            grid, wrap, np.empty((n, 0), np.int32), max_candidates, blocks, reach
-        )
+        none = np.empty((n, 0), np.int32)
+        counts = _rows(grid, wrap, none, none, max_candidates, blocks, reach)
         capacity = int(capacity_of(counts))
     matrix = aligned_empty((n, int(capacity)), np.int32)
-    counts = _rows(grid, wrap, matrix, max_candidates, blocks, reach)
+    spill = np.empty((n, SPILL_SLOTS), np.int32)
+    counts = _rows(grid, wrap, matrix, spill, max_candidates, blocks, reach)
     over = np.nonzero(counts > capacity)[0]
-    if len(over) == 0:
-        # No parallel launch for nothing: waking the threads costs 0.4-1.2 ms, 2-6% of
-        # a step at 16^3.
-        empty = np.zeros(0, np.int32)
-        return counts, matrix, empty, empty
-    first = np.zeros(len(over) + 1, np.int64)
-    np.cumsum(counts[over] - capacity, out=first[1:])
+    beyond = counts[over] - capacity
+    # Rows at most SPILL_SLOTS beyond K come from the spill slots; longer ones (rare
+    # outside tests with short rows) are scanned again.
+    short, long_ = over[beyond <= SPILL_SLOTS], over[beyond > SPILL_SLOTS]
+    held = np.arange(SPILL_SLOTS) < (counts[short] - capacity)[:, None]
+    rows = np.repeat(short, held.sum(axis=1)).astype(np.int32)
+    cols = spill[short][held]
+    if len(long_) == 0:
+        return counts, matrix, rows, cols
+    first = np.zeros(len(long_) + 1, np.int64)
+    np.cumsum(counts[long_] - capacity, out=first[1:])
     slot_of = np.empty(n, np.int64)
     slot_of[order] = np.arange(n)
-    rows, cols = _overflow(
-        grid, wrap, int(capacity), max_candidates, cell_of, slot_of, over, first, reach
+    more_rows, more_cols = _overflow(
+        grid, wrap, int(capacity), max_candidates, cell_of, slot_of, long_, first, reach
     )
-    return counts, matrix, rows, cols
+    return (
+        counts,
+        matrix,
+        np.concatenate([rows, more_rows]),
+        np.concatenate([cols, more_cols]),
+    )
