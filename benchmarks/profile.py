@@ -10,7 +10,8 @@ they run: its kernel time summed over threads, split into gathers (neighbour fie
 transposes (gathered 3-vectors to component-first), reductions (K-sums with the pair
 terms XLA fused into them), minimum images, r = |dx| and the other pair-term kernels,
 and its largest kernels. Times are per call; thread-summed, so on 2 cores a loop's wall
-time is about half its sum.
+time is about half its sum. Checked with jax 0.10; with jax 0.12.1 no traced kernel
+matches the loops of the compiled HLO, and the command stops saying so.
 """
 
 from __future__ import annotations
@@ -134,6 +135,13 @@ def main(argv=None) -> int:
         if timed:
             start = min(first[n] for _, n, _ in timed)
             loops.append((start, timed))
+    if not loops:
+        # Seen with jax 0.12.1, whose traces time the loops as whole calls and whose
+        # kernel names do not match the loop bodies of the compiled HLO.
+        raise SystemExit(
+            f"no traced kernel matched a pair loop of the compiled HLO (jax "
+            f"{jax.__version__}); the trace reading is checked with jax 0.10"
+        )
     print(
         f"{args.problem} {args.scheme} n={args.n}^3 {args.dtype}: kernel time per call "
         f"of each loop (thread-summed ms), in the order they run"
