@@ -30,8 +30,8 @@ import numpy as np
 REACH = 2
 
 # Hits beyond the row length K that the row scan keeps per row (rows longer than
-# K + SPILL_SLOTS are scanned again for the rest). At 16^3 and 24^3 the scan again
-# of every spilling row took a third of the row scan's time (Orszag-Tang builds).
+# K + SPILL_SLOTS are scanned again for the rest). Scanning every spilling row again
+# took 36-45% as long as the row scan itself in Orszag-Tang builds at 16^3 and 24^3.
 SPILL_SLOTS = 8
 
 

@@ -211,8 +211,8 @@ def build_neighbour_list(
     extra_cols[keep:] = n
     dtype = jnp.asarray(position).dtype
     # Every array goes to the device in one batched transfer (a dispatch per array and
-    # a device copy of the reference fields cost 0.7 ms per build, 4% of a step at
-    # 16^3). The aligned host arrays are taken without a copy on the CPU; the
+    # a device copy of the reference fields took about 0.7 ms of a 16^3 build under
+    # cProfile). The aligned host arrays are taken without a copy on the CPU; the
     # reference fields are copies, never the caller's buffers, which the driver donates
     # to the step while the list lives on.
     fields = jax.device_put(
