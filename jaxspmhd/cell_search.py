@@ -351,14 +351,14 @@ def cell_search(
     beyond = counts[over] - capacity
     # Rows at most SPILL_SLOTS beyond K come from the spill slots; longer ones (rare
     # outside tests with short rows) are scanned again.
-    short, long_ = over[beyond <= SPILL_SLOTS], over[beyond > SPILL_SLOTS]
-    held = np.arange(SPILL_SLOTS) < (counts[short] - capacity)[:, None]
-    rows = np.repeat(short, held.sum(axis=1)).astype(np.int32)
-    cols = spill[short][held]
+    fits = beyond <= SPILL_SLOTS
+    short, long_ = over[fits], over[~fits]
+    rows = np.repeat(short, beyond[fits]).astype(np.int32)
+    cols = spill[short][np.arange(SPILL_SLOTS) < beyond[fits][:, None]]
     if len(long_) == 0:
         return counts, matrix, rows, cols
     first = np.zeros(len(long_) + 1, np.int64)
-    np.cumsum(counts[long_] - capacity, out=first[1:])
+    np.cumsum(beyond[~fits], out=first[1:])
     slot_of = np.empty(n, np.int64)
     slot_of[order] = np.arange(n)
     more_rows, more_cols = _overflow(

@@ -9,7 +9,7 @@ import pytest
 
 from jaxspmhd import io
 from jaxspmhd.cli import main
-from jaxspmhd.driver import Run
+from jaxspmhd.driver import Run, _own
 from jaxspmhd.problems import build_setup
 
 
@@ -182,7 +182,7 @@ def test_donated_steps_leave_the_callers_state_intact(tmp_path):
     assert np.isfinite(np.asarray(start.position)).all()
     assert np.isfinite(np.asarray(setup.state.mass)).all()
     # The chunk does take its input: the buffers of the state passed in are reused.
-    owned = jax.tree_util.tree_map(jnp.copy, start)
+    owned = _own(start)
     nbr = run.nbrs.build(owned, float("inf"))
     t_inf = jnp.asarray(np.inf, dtype=owned.time.dtype)
     run._advance(owned, run.params, nbr, t_inf, jnp.asarray(2, jnp.int32))
