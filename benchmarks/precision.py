@@ -15,7 +15,7 @@ For each scheme and precision, in a fresh subprocess (x64 mode is per process):
   yardstick of the discretisation error at this resolution).
 
 The particles keep their identity (Lagrangian, same initial order), so fields are
-compared particle by particle. ``--markdown`` prints the README table.
+compared particle by particle. ``--markdown`` prints the table of docs/validation.md.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ FIELDS = ("rho", "vx", "vy", "By", "p")
 def run_case(scheme: str, dtype: str, brio_wu_n: int, orszag_tang_n: int, t_end: float):
     import numpy as np
 
-    from jaxspmhd import eos, retain_freed_memory
-    from jaxspmhd.diagnostics import global_diagnostics
-    from jaxspmhd.driver import Run
-    from jaxspmhd.problems import build_setup
+    from jaxspmhd import Run, build_setup
+    from jaxspmhd._runtime.allocator import retain_freed_memory
+    from jaxspmhd.core import eos
     from jaxspmhd.problems.brio_wu import l1_errors, sph_profiles
+    from jaxspmhd.run.diagnostics import global_diagnostics
 
     retain_freed_memory()
     out = {"scheme": scheme, "dtype": dtype}
@@ -134,7 +134,9 @@ def main(argv=None) -> int:
     parser.add_argument("--orszag-tang-n", type=int, default=32)
     parser.add_argument("--t-end", type=float, default=0.5)
     parser.add_argument("--json", help="write the per-run results and the summary")
-    parser.add_argument("--markdown", action="store_true", help="print the README table")
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the table of docs/validation.md"
+    )
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:

@@ -105,10 +105,9 @@ def main(argv=None) -> int:
 
     import jax
 
-    from jaxspmhd import retain_freed_memory
-    from jaxspmhd.driver import Run
-    from jaxspmhd.integrator import compute_rates
-    from jaxspmhd.problems import build_setup
+    from jaxspmhd import Run, build_setup
+    from jaxspmhd._runtime.allocator import retain_freed_memory
+    from jaxspmhd.integration import compute_rates
 
     retain_freed_memory()
     extra = {"nz": 0} if args.problem == "orszag-tang" else {}

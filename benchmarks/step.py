@@ -28,7 +28,7 @@ over), the memory the forward step needs on the device. ``largest_n_particles``
 extrapolates the peak per particle linearly to the device's memory (physical memory on
 the CPU).
 
-``--markdown`` prints the README table of the results.
+``--markdown`` prints the table of docs/performance.md of the results.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ def time_parts(run, state, nbr, repeats: int) -> dict:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxspmhd.integrator import compute_rates, density_of
+    from jaxspmhd.integration import compute_rates, density_of
 
     config, params, scheme = run.config, run.params, run.scheme_obj
 
@@ -154,11 +154,10 @@ def measure(
     import jax
     import numpy as np
 
-    from jaxspmhd import retain_freed_memory
-    from jaxspmhd.driver import Run
-    from jaxspmhd.problems import build_setup
+    from jaxspmhd import Run, build_setup
+    from jaxspmhd._runtime.allocator import retain_freed_memory
 
-    retain_freed_memory()  # as the command line does (jaxspmhd.allocator)
+    retain_freed_memory()  # as the command line does (jaxspmhd._runtime.allocator)
     baseline = rss_mib()
     extra = {"nz": 0} if problem == "orszag-tang" else {}
     setup = build_setup(problem, n=n, dtype=dtype, scheme=scheme, **extra, **options)
@@ -306,7 +305,9 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--json", help="write the results as a JSON list")
     parser.add_argument("--csv", help="write the results as CSV")
-    parser.add_argument("--markdown", action="store_true", help="print the README table")
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the table of docs/performance.md"
+    )
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     options = dict(item.split("=", 1) for item in args.set)

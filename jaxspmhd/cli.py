@@ -1,14 +1,13 @@
-"""Command line: ``jaxspmhd list | run PROBLEM ... | plot DIR`` (DESIGN.md Sect. 3)."""
+"""Command line: ``jaxspmhd list | run PROBLEM ... | plot DIR`` (docs/formats.md)."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from .allocator import retain_freed_memory
-from .validation import InputError
+from jaxspmhd._runtime.allocator import retain_freed_memory
+from jaxspmhd.core.errors import InputError, SimulationError
 
 SCHEMES = ("hydro", "vector-potential", "direct-induction")
 
@@ -24,58 +23,75 @@ def _parse_sets(pairs: list[str]) -> dict[str, str]:
 
 
 def cmd_list(args) -> int:
-    from .problems import PROBLEMS
+    from jaxspmhd.core.options import describe
+    from jaxspmhd.problems import PROBLEMS, get_problem, problem_options
 
-    for name, problem in PROBLEMS.items():
-        print(f"{name}: {problem.description}")
-        for key, value in problem.defaults.items():
-            print(f"    {key} = {value}")
+    if args.problem is None:
+        for name, problem in PROBLEMS.items():
+            print(f"{name}: {problem.description}")
+            for line in describe(problem_options(problem)):
+                print(f"    {line}")
+        return 0
+    problem = get_problem(args.problem)
+    print(f"{problem.name}: {problem.description}")
+    print("options (--set NAME=VALUE; default, valid values, meaning):")
+    for line in describe(problem_options(problem, args.scheme)):
+        print(f"    {line}")
     return 0
 
 
+def _output_number(path: Path) -> int:
+    return int(path.stem.split("_")[-1])
+
+
+def _refuse_overwrite(run_dir: Path, after: int, overwrite: bool) -> None:
+    """Refuse to write over snapshots numbered above ``after`` unless asked."""
+    from jaxspmhd.run import io
+
+    taken = [p.name for p in io.list_snapshots(run_dir) if _output_number(p) > after]
+    if taken and not overwrite:
+        shown = ", ".join(taken[:3]) + (", ..." if len(taken) > 3 else "")
+        raise InputError(
+            f"{run_dir} already holds a run ({shown}); choose another --out or pass "
+            "--overwrite to replace it"
+        )
+
+
 def cmd_run(args) -> int:
-    from . import io
-    from .driver import Run
-    from .plotting import plot_run
-    from .problems import build_setup
+    from jaxspmhd.plotting.figures import plot_run
+    from jaxspmhd.problems import build_setup
+    from jaxspmhd.problems.restart import setup_from_snapshot
+    from jaxspmhd.run.driver import Run
 
     overrides = _parse_sets(args.set or [])
+    if args.t_end is not None:
+        overrides["t_end"] = args.t_end
     if args.restart:
+        fixed = [f"--{k}" for k in ("n", "dtype", "scheme") if getattr(args, k) is not None]
+        if args.problem is not None or fixed:
+            given = ", ".join(([args.problem] if args.problem else []) + fixed)
+            raise InputError(
+                f"--restart reads the problem, resolution, dtype and scheme from the "
+                f"snapshot; drop {given}"
+            )
         snapshot = Path(args.restart)
-        if not snapshot.exists():
-            raise InputError(f"restart snapshot {snapshot} does not exist")
-        run_dir = Path(args.out) if args.out else snapshot.parent
-        meta = json.loads((snapshot.parent / "run.json").read_text())
-        problem = meta["problem"]
-        options = {**meta["options"], **overrides}
-        if args.t_end is not None:
-            options["t_end"] = args.t_end
-        setup = build_setup(problem, **options)
-        state, _ = io.read_snapshot(snapshot)
-        index = int(snapshot.stem.split("_")[-1])
-        run = Run(setup, run_dir, problem=problem, progress=not args.quiet)
+        setup, state, index = setup_from_snapshot(snapshot, **overrides)
+        run_dir = Path(args.out) if args.out else snapshot.resolve().parent
+        _refuse_overwrite(run_dir, index, args.overwrite)
+        run = Run(setup, run_dir, progress=not args.quiet)
         result = run.execute(state, first_output=index)
     else:
         if args.problem is None:
             raise InputError(
-                "jaxspmhd run needs a PROBLEM (see `jaxspmhd list`) or --restart"
+                "jaxspmhd run needs a PROBLEM (see `jaxspmhd list`) or --restart SNAPSHOT"
             )
-        if args.n is not None:
-            overrides["n"] = args.n
-        if args.t_end is not None:
-            overrides["t_end"] = args.t_end
-        if args.dtype is not None:
-            overrides["dtype"] = args.dtype
-        if args.scheme is not None:
-            overrides["scheme"] = args.scheme
+        for key in ("n", "dtype", "scheme"):
+            if getattr(args, key) is not None:
+                overrides[key] = getattr(args, key)
         setup = build_setup(args.problem, **overrides)
         run_dir = Path(args.out) if args.out else Path("runs") / args.problem
-        run = Run(
-            setup,
-            run_dir,
-            problem=args.problem,
-            progress=not args.quiet,
-        )
+        _refuse_overwrite(run_dir, -1, args.overwrite)
+        run = Run(setup, run_dir, progress=not args.quiet)
         result = run.execute()
     print(
         f"finished: {result.steps} steps in {result.wall_seconds:.1f} s "
@@ -89,7 +105,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .plotting import plot_run
+    from jaxspmhd.plotting.figures import plot_run
 
     for path in plot_run(args.run_dir):
         print(f"figure: {path}")
@@ -99,7 +115,10 @@ def cmd_plot(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="jaxspmhd", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="problems and their defaults").set_defaults(func=cmd_list)
+    listing = sub.add_parser("list", help="problems and their options")
+    listing.add_argument("problem", nargs="?", help="one problem: its options in full")
+    listing.add_argument("--scheme", choices=SCHEMES, help="show this scheme's options")
+    listing.set_defaults(func=cmd_list)
     run = sub.add_parser("run", help="run a problem")
     run.add_argument("problem", nargs="?")
     run.add_argument("--scheme", choices=SCHEMES, help="default: the problem's")
@@ -113,7 +132,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override any option or physical parameter",
     )
-    run.add_argument("--restart", metavar="SNAPSHOT", help="continue from a snapshot")
+    run.add_argument(
+        "--restart",
+        metavar="SNAPSHOT",
+        help="continue from a snapshot (any name, anywhere; output beside it or in --out)",
+    )
+    run.add_argument(
+        "--overwrite", action="store_true", help="write over an existing run in --out"
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--no-plot", action="store_true", help="skip the figures")
     run.set_defaults(func=cmd_run)
@@ -125,9 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from .driver import SimulationError
-
-    if argv is None:  # a command-line process: it owns its memory (jaxspmhd.allocator)
+    if argv is None:  # a command-line process owns its memory (_runtime.allocator)
         retain_freed_memory()
 
     try:
@@ -138,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as err:
         print(f"jaxspmhd: simulation stopped: {err}", file=sys.stderr)
         return 3
+    except OSError as err:  # an output directory that cannot be written, a full disk
+        print(f"jaxspmhd: error: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

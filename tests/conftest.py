@@ -4,3 +4,20 @@ it); tests that exercise float32 make float32 arrays explicitly."""
 import jax
 
 jax.config.update("jax_enable_x64", True)
+
+
+import pytest  # noqa: E402
+
+from jaxspmhd.cli import main  # noqa: E402
+
+WAVE = ["sound-wave", "--n", "8", "--t-end", "0.12", "--dtype", "float64"]
+QUIET = ["--quiet", "--no-plot"]
+
+
+@pytest.fixture(scope="session")
+def wave_run(tmp_path_factory):
+    """A float64 sound-wave run directory with snapshots 0-3 (t = 0, 0.04, 0.08, 0.12)."""
+    out = tmp_path_factory.mktemp("runs") / "wave"
+    sets = ["--set", "n_outputs=3", "--set", "amplitude=0.01"]
+    assert main(["run", *WAVE, *sets, "--out", str(out), *QUIET]) == 0
+    return out

@@ -6,9 +6,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd.integrator import REACHED_T_STOP, advance, initialise, make_step
-from jaxspmhd.neighbours import build_neighbour_list
-from jaxspmhd.problems import build_setup
+from jaxspmhd import build_neighbour_list, build_setup
+from jaxspmhd.integration import REACHED_T_STOP, advance, initialise, make_step
 
 N_STEPS = 20
 
@@ -82,7 +81,7 @@ def test_vmap_over_parameters_equals_separate_runs(wave_problem):
 def test_driver_while_loop_equals_differentiable_scan(limit):
     """advance_while (the driver's forward loop) stops where advance (lax.scan) stops,
     with the same state to the bit and the same status, for each way a chunk ends."""
-    from jaxspmhd.integrator import advance_while
+    from jaxspmhd.integration import advance_while
 
     setup = build_setup("sound-wave", n=8, amplitude=0.05, dtype="float64")
     config, params, state = setup.config, setup.params, setup.state

@@ -1,13 +1,13 @@
 """The command line end to end: list, run (writes a run directory), plot."""
 
-from jaxspmhd import io
 from jaxspmhd.cli import main
+from jaxspmhd.run import io
 
 
 def test_list_shows_problems_and_defaults(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "sod:" in out and "sound-wave:" in out and "t_end = 0.2" in out
+    assert "sod:" in out and "sound-wave:" in out and "t_end" in out and "0.2" in out
 
 
 def test_run_and_plot(tmp_path, capsys):

@@ -4,11 +4,9 @@ conserve linear and angular momentum to round-off; KDK keeps the energy error bo
 import numpy as np
 import pytest
 
-from jaxspmhd.box import Box
-from jaxspmhd.diagnostics import global_diagnostics
-from jaxspmhd.driver import Run
+from jaxspmhd import Box, Config, Params, Run
 from jaxspmhd.problems.base import Setup, make_state
-from jaxspmhd.state import Config, Params
+from jaxspmhd.run.diagnostics import global_diagnostics
 
 N_STEPS = 100
 
@@ -90,5 +88,5 @@ def test_total_energy_error_bounded(cloud, request):
     drift = abs(e1 - e0) / e0
     print(f"{cloud}: relative energy change {drift:.2e} over {N_STEPS} steps")
     # The pair sums conserve energy exactly; what remains is the O(dt^2) error of KDK
-    # with a global adaptive step in strongly dissipative flows (README, Validation).
+    # with a global adaptive step in strongly dissipative flows (docs/validation.md).
     assert drift < 2e-3, f"{cloud}: relative total energy change {drift:.2e} in 100 steps"

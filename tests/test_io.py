@@ -7,37 +7,10 @@ import h5py
 import numpy as np
 import pytest
 
-from jaxspmhd import io
+from jaxspmhd import Run, build_setup
 from jaxspmhd.cli import main
-from jaxspmhd.driver import Run, _own
-from jaxspmhd.problems import build_setup
-
-
-@pytest.fixture(scope="module")
-def wave_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("runs") / "wave"
-    code = main(
-        [
-            "run",
-            "sound-wave",
-            "--n",
-            "8",
-            "--t-end",
-            "0.12",
-            "--dtype",
-            "float64",
-            "--set",
-            "n_outputs=3",
-            "--set",
-            "amplitude=0.01",
-            "--out",
-            str(out),
-            "--quiet",
-            "--no-plot",
-        ]
-    )
-    assert code == 0
-    return out
+from jaxspmhd.run import io
+from jaxspmhd.run.driver import _own
 
 
 def test_run_directory_contract(wave_run):
@@ -89,22 +62,6 @@ def test_snapshot_round_trips_every_field(wave_run, tmp_path):
         np.testing.assert_array_equal(a, b, err_msg=field)
 
 
-def test_swiftsimio_reads_snapshot_with_units(wave_run):
-    swiftsimio = pytest.importorskip("swiftsimio")
-    import unyt
-
-    path = io.list_snapshots(wave_run)[-1]
-    data = swiftsimio.load(str(path))
-    state, _ = io.read_snapshot(path)
-    np.testing.assert_allclose(np.asarray(data.gas.coordinates), np.asarray(state.position))
-    np.testing.assert_allclose(np.asarray(data.gas.densities), np.asarray(state.density))
-    assert data.gas.coordinates.units == unyt.cm
-    assert data.gas.velocities.units == unyt.cm / unyt.s
-    assert data.gas.densities.units == unyt.g / unyt.cm**3
-    assert data.gas.internal_energies.units == (unyt.cm / unyt.s) ** 2
-    assert float(data.metadata.time) == pytest.approx(0.12)
-
-
 def test_restart_reproduces_uninterrupted_run(wave_run, tmp_path):
     out = tmp_path / "restarted"
     code = main(
@@ -153,7 +110,7 @@ def test_nan_stops_run_and_keeps_last_good_state(tmp_path):
     setup = build_setup("sound-wave", n=8, dtype="float64", t_end=0.1, n_outputs=1)
     # A NaN rate poisons the first half kick of particle 5.
     run = Run(setup, tmp_path, problem="sound-wave", progress=False)
-    from jaxspmhd.driver import SimulationError
+    from jaxspmhd import SimulationError
 
     state = run.steps(0)
     bad = state.replace(energy_rate=state.energy_rate.at[5].set(np.nan))

@@ -2,7 +2,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd.kernels import KERNELS, get_kernel
+from jaxspmhd.core.kernels import KERNELS, get_kernel
 
 
 @pytest.mark.parametrize("name", sorted(KERNELS))

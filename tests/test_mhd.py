@@ -1,18 +1,23 @@
 """Magnetic schemes: uniform fields, the curl of an analytic vector potential, a
 differentiable MHD run, and the Brio-Wu tube running in both schemes."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd.driver import Run
-from jaxspmhd.integrator import REACHED_T_STOP, advance, initialise, make_step
-from jaxspmhd.neighbours import build_neighbour_list
-from jaxspmhd.problems import build_setup
-from jaxspmhd.problems.base import Setup
-from jaxspmhd.schemes import DirectInduction, VectorPotential
-from jaxspmhd.validation import InputError
+from jaxspmhd import (
+    DirectInduction,
+    Run,
+    Setup,
+    VectorPotential,
+    build_neighbour_list,
+    build_setup,
+)
+from jaxspmhd.core.validation import InputError
+from jaxspmhd.integration import REACHED_T_STOP, advance, initialise, make_step
 
 B0 = np.array([0.3, -0.4, 0.5])
 V0 = np.array([0.7, 0.2, -0.4])
@@ -160,7 +165,7 @@ def test_diffusion_option_follows_eta_and_leaves_the_rates_at_eta_zero():
         np.testing.assert_array_equal(
             np.asarray(getattr(without, field)), np.asarray(getattr(with_lap, field))
         )
-    off.params = off.params.replace(eta=jnp.asarray(0.01))
+    off = dataclasses.replace(off, params=off.params.replace(eta=jnp.asarray(0.01)))
     with pytest.raises(InputError, match="eta = 0.01.*diffusion=False"):
         Run(off, None, progress=False)
     with pytest.raises(InputError, match="diffusion='maybe'"):
@@ -214,7 +219,7 @@ def mean_div_b_error(state, divergence=None):
 def curl_operator_level(config, params, state):
     """h |div B| / |B| of the SPH curl of the analytic ABC potential on the particles
     of ``state``: the error floor of div(curl) for that particle disorder."""
-    from jaxspmhd.sph import solve_density
+    from jaxspmhd.sph.operators import solve_density
 
     nbr = build_neighbour_list(
         state.position, state.smoothing_length, config.box, config.kernel.support
@@ -243,8 +248,9 @@ def kinematic_div_b(scheme, n, flow, n_steps, **params):
     config = base.config.replace(prescribed_velocity=flow, hydro_forces=False)
     field = abc_potential(x) if scheme.name == "vector-potential" else abc_field(x)
     state = base.state.replace(magnetic=jnp.asarray(field))
-    setup = Setup(state, config, base.params.replace(**params), base.output_times)
-    setup.scheme = scheme
+    setup = Setup(
+        state, config, base.params.replace(**params), base.output_times, scheme=scheme
+    )
     run = Run(setup, None, progress=False)
     start = run.steps(0)
     end = run.steps(n_steps, start)
@@ -318,7 +324,7 @@ def test_alfven_wave_speed_within_two_percent(scheme):
 
 
 def brio_wu_l1(scheme, n):
-    from jaxspmhd import eos
+    from jaxspmhd.core import eos
     from jaxspmhd.problems.brio_wu import l1_errors, sph_profiles
 
     setup = build_setup("brio-wu", n=n, n_outputs=1, scheme=scheme)
@@ -330,7 +336,7 @@ def brio_wu_l1(scheme, n):
 
 # L1 thresholds over -0.5 <= x <= 0.5 against the 1D HLLD solution at t = 0.1, per
 # resolution (n particles per unit length in the dense state), about 1.3x the measured
-# errors (README, Validation).
+# errors (docs/validation.md).
 BRIO_WU_THRESHOLDS = {
     32: {"rho": 0.036, "vx": 0.065, "vy": 0.17, "By": 0.105, "p": 0.039},
     48: {"rho": 0.028, "vx": 0.052, "vy": 0.115, "By": 0.075, "p": 0.033},
@@ -349,7 +355,7 @@ def test_brio_wu_l1_against_grid_reference(scheme):
 
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
 def test_total_energy_with_lorentz_force(scheme):
-    from jaxspmhd.diagnostics import global_diagnostics
+    from jaxspmhd.run.diagnostics import global_diagnostics
 
     # Alfven wave, no viscosity, conductivity or resistivity: E_kin + E_therm + E_mag
     # (+ E_clean for direct induction) over 30 steps (t = 0.47) changed by 1.7e-4
@@ -368,7 +374,7 @@ def test_total_energy_with_lorentz_force(scheme):
 
 
 def test_lorentz_pair_force_equals_stress_tensor_divergence_form():
-    from jaxspmhd.mhd import lorentz_pair_force, stress_tensor
+    from jaxspmhd.sph.mhd import lorentz_pair_force, stress_tensor
 
     rng = np.random.default_rng(0)
     b_a, b_b = jnp.asarray(rng.normal(size=3)), jnp.asarray(rng.normal(size=(5, 3)))

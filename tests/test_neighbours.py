@@ -2,15 +2,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd.box import Box
-from jaxspmhd.driver import NeighbourManager
-from jaxspmhd.neighbours import (
+from jaxspmhd import Box, Config
+from jaxspmhd.neighbours.lists import (
     brute_force_pairs,
     build_neighbour_list,
     is_valid,
     row_capacity,
 )
-from jaxspmhd.state import Config
+from jaxspmhd.run.driver import NeighbourManager
 
 SUPPORT, SKIN = 2.0, 0.1
 
@@ -71,8 +70,8 @@ def test_periodic_list_equals_brute_force(distribution, method):
 def test_cell_search_reach_gives_brute_force_pairs(reach, h_scale):
     """Every cell width (reach) finds the brute-force pairs, also when an axis has
     fewer than 2 reach + 1 cells (h_scale 4: the scan wraps separations instead)."""
-    from jaxspmhd.cell_search import cell_search
-    from jaxspmhd.neighbours import _tree_coordinates, row_capacity
+    from jaxspmhd.neighbours.cell_search import cell_search
+    from jaxspmhd.neighbours.lists import _tree_coordinates, row_capacity
 
     x, h = uniform(np.random.default_rng(5), 800)
     h = h * h_scale
@@ -177,8 +176,8 @@ def brute_count(x, h, box):
 
 
 def test_sums_identical_with_and_without_spill():
-    from jaxspmhd import sph
-    from jaxspmhd.kernels import CubicSpline
+    from jaxspmhd import CubicSpline
+    from jaxspmhd.sph import operators as sph
 
     x, h = clustered(np.random.default_rng(6), 600)
     box, kernel = Box(), CubicSpline()
@@ -205,8 +204,8 @@ def test_sums_identical_with_and_without_spill():
         np.testing.assert_allclose(da.density, db.density, rtol=1e-12)
         np.testing.assert_allclose(da.omega, db.omega, rtol=1e-12)
         # Sums and maxima of the force loop agree too.
-        from jaxspmhd.hydro import hydro_rates
-        from jaxspmhd.state import Params
+        from jaxspmhd.core.state import Params
+        from jaxspmhd.sph.hydro import hydro_rates
 
         v = jnp.asarray(np.random.default_rng(0).normal(size=x.shape))
         u = jnp.ones(len(x))
@@ -255,8 +254,7 @@ def test_run_lists_keep_one_shape_after_settling():
     """Every list of a run has one shape (the first is rebuilt with its lasting
     flat-list length), so the step compiles once; K stays within one step of 4 above
     the longest row, and each list holds every interacting pair."""
-    from jaxspmhd.driver import Run
-    from jaxspmhd.problems import build_setup
+    from jaxspmhd import Run, build_setup
 
     setup = build_setup("orszag-tang", n=8, nz=0, dtype="float64")
     run = Run(setup, None, progress=False)

@@ -5,8 +5,7 @@ and v and B odd."""
 import numpy as np
 import pytest
 
-from jaxspmhd.driver import Run
-from jaxspmhd.problems import build_setup
+from jaxspmhd import Run, build_setup
 from jaxspmhd.problems.orszag_tang import magnetic_field
 
 
@@ -19,7 +18,7 @@ def mirror_partner(x):
 
 def raw_field(run, state):
     """B before kernel smoothing (the SPH curl for the vector potential)."""
-    from jaxspmhd.integrator import density_of
+    from jaxspmhd.integration import density_of
 
     nbr = run.nbrs.build(state)
     dens = density_of(run.config, state, nbr, iterations=3)

@@ -4,8 +4,7 @@
 import numpy as np
 import pytest
 
-from jaxspmhd.driver import run
-from jaxspmhd.problems import build_setup
+from jaxspmhd import build_setup, run
 from jaxspmhd.problems.sod import density_l1_error
 from jaxspmhd.problems.sound_wave import wave_phase
 from jaxspmhd.reference.riemann import exact_riemann, star_state

@@ -4,15 +4,19 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd.box import Box
-from jaxspmhd.diagnostics import global_diagnostics
-from jaxspmhd.driver import Run
-from jaxspmhd.integrator import compute_rates, density_of
-from jaxspmhd.neighbours import build_neighbour_list
-from jaxspmhd.problems import build_setup
+from jaxspmhd import (
+    Box,
+    Config,
+    DirectInduction,
+    Params,
+    Run,
+    VectorPotential,
+    build_neighbour_list,
+    build_setup,
+)
+from jaxspmhd.integration import compute_rates, density_of
 from jaxspmhd.problems.base import Setup, make_state
-from jaxspmhd.schemes import DirectInduction, VectorPotential
-from jaxspmhd.state import Config, Params
+from jaxspmhd.run.diagnostics import global_diagnostics
 
 
 def random_magnetised_cloud(n=600, seed=5):

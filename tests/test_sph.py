@@ -6,11 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxspmhd import sph
-from jaxspmhd.box import Box
-from jaxspmhd.kernels import CubicSpline
-from jaxspmhd.neighbours import build_neighbour_list
+from jaxspmhd import Box, CubicSpline, build_neighbour_list
 from jaxspmhd.problems.base import cubic_lattice
+from jaxspmhd.sph import operators as sph
 
 KERNEL = CubicSpline()
 BOX = Box()

@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import jax.numpy as jnp
 import numpy as np
 
-from ..precision import require
-from ..schemes import get_scheme
-from ..state import Params
-from ..validation import InputError
-from . import alfven_wave, brio_wu, orszag_tang, sod, sound_wave
-from .base import COMMON_OPTIONS, Problem, Setup
+from jaxspmhd._runtime.precision import require
+from jaxspmhd.core.options import Option, options_of, parse_options, with_defaults
+from jaxspmhd.core.parameters import PARAMETER_OPTIONS, check_params
+from jaxspmhd.core.validation import InputError, check_state
+from jaxspmhd.problems import alfven_wave, brio_wu, orszag_tang, sod, sound_wave
+from jaxspmhd.problems.base import COMMON_OPTIONS, Problem, Setup
+from jaxspmhd.schemes import SCHEMES
 
 PROBLEMS: dict[str, Problem] = {
     p.name: p
@@ -35,99 +37,98 @@ def get_problem(name: str) -> Problem:
         ) from None
 
 
-def problem_options(problem: Problem) -> dict[str, Any]:
-    """All options a problem accepts with their defaults: common options, physical
-    parameters (Params defaults) and the problem's own, later ones overriding."""
-    return {**COMMON_OPTIONS, **Params().__dict__, **problem.defaults}
+def list_problems() -> dict[str, str]:
+    """The problems by name, with their one-line descriptions."""
+    return {name: problem.description for name, problem in PROBLEMS.items()}
 
 
-def _coerce(name: str, value: Any, default: Any) -> Any:
-    if not isinstance(value, str):
-        return value
-    try:
-        if isinstance(default, bool):
-            if value.lower() in ("1", "true", "yes", "on"):
-                return True
-            if value.lower() in ("0", "false", "no", "off"):
-                return False
-            raise ValueError
-        if isinstance(default, int):
-            return int(value)
-        if isinstance(default, float):
-            return float(value)
-    except ValueError:
-        raise InputError(
-            f"option {name}={value!r}: expected {type(default).__name__}"
-        ) from None
-    return value
+def problem_options(problem: Problem | str, scheme: str | None = None) -> dict[str, Option]:
+    """Every option ``problem`` accepts with ``scheme`` (default: the problem's), by
+    name, with the problem's defaults: its own options, the shared ones, the scheme's
+    and the physical parameters."""
+    problem = get_problem(problem) if isinstance(problem, str) else problem
+    shared = {**COMMON_OPTIONS, **PARAMETER_OPTIONS}
+    own = options_of(problem.options)
+    defaults = {k: v for k, v in problem.defaults.items() if k in shared}
+    shared = with_defaults(shared, defaults)
+    name = scheme or shared["scheme"].default
+    scheme_options = SCHEMES[name].OPTIONS if name in SCHEMES else {}
+    common = {k: v for k, v in shared.items() if k in COMMON_OPTIONS}
+    params = {k: v for k, v in shared.items() if k in PARAMETER_OPTIONS}
+    return {**own, **common, **scheme_options, **params}
+
+
+def _scheme_of(problem: Problem, overrides: dict[str, Any]) -> str:
+    spec = problem_options(problem)["scheme"]
+    return spec.parse("scheme", overrides.get("scheme", spec.default))
 
 
 def build_setup(name: str, **overrides: Any) -> Setup:
-    """Build problem ``name`` with options overridden by keyword (strings are parsed)."""
+    """Build problem ``name`` with options overridden by keyword.
+
+    Values may be strings (as from ``--set key=value``): each is parsed by its option's
+    type and checked against its range, and an unknown name, a bad value or an initial
+    state that cannot run (particles outside the box, a box shorter than two kernel
+    supports) raises :class:`InputError` naming the option, the value and the range.
+    Returns a finished :class:`Setup` with its scheme and initial field.
+    """
     problem = get_problem(name)
-    options = problem_options(problem)
-    unknown = sorted(set(overrides) - set(options))
-    if unknown:
-        raise InputError(
-            f"unknown option(s) {unknown} for problem {name!r}; valid options: "
-            f"{sorted(options)}"
-        )
-    for key, value in overrides.items():
-        options[key] = _coerce(key, value, options[key])
-    if options["dtype"] not in ("float32", "float64"):
-        raise InputError(f"dtype must be float32 or float64, got {options['dtype']!r}")
-    require(options["dtype"])
+    scheme_name = _scheme_of(problem, overrides)
+    specs = problem_options(problem, scheme_name)
+    for key in overrides:
+        owners = [s for s, cls in SCHEMES.items() if key in cls.OPTIONS]
+        if key not in specs and owners:
+            raise InputError(
+                f"option {key} belongs to the {' and '.join(owners)} scheme, not to "
+                f"{scheme_name}"
+            )
+    values = parse_options(specs, overrides, f"problem {name!r} (scheme {scheme_name})")
+    own = {k: values[k] for k in options_of(problem.options)}
+    problem.options(**own)  # the problem's typed options
+    require(values["dtype"])
     try:
-        setup = problem.build(options)
-        return with_scheme(setup, options)
+        setup = problem.build(values)
+    except InputError:
+        raise
     except ValueError as err:
-        if isinstance(err, InputError):
-            raise
-        raise InputError(str(err)) from err
+        raise InputError(f"problem {name!r}: {err}") from None
+    setup = dataclasses.replace(setup, problem=name)
+    setup = with_scheme(
+        setup,
+        SCHEMES[scheme_name].from_options(
+            values, eta=values["eta"], linear_gradient=setup.linear_gradient
+        ),
+    )
+    check_params(setup.params)
+    check_state(setup.state, setup.config)
+    return setup
 
 
-def with_scheme(setup: Setup, options: dict[str, Any]) -> Setup:
-    """Attach the magnetic scheme named in the options and its initial field: B from the
-    analytic curl for direct induction, the periodic part of A for the vector potential,
-    so both schemes start from the same field."""
-    name = options.get("scheme", "hydro")
-    extra = {}
-    if name in ("vector-potential", "direct-induction"):
-        choice = str(options.get("resistivity", "auto"))
-        if choice not in ("auto", "on", "off"):
-            raise InputError(f"option resistivity={choice!r}: expected auto, on or off")
-        if choice != "auto":
-            extra["resistivity"] = choice == "on"
-        extra["resistivity_switch"] = bool(options.get("resistivity_switch", False))
-    if name == "vector-potential":
-        diffusion = str(options.get("diffusion", "auto"))
-        if diffusion not in ("auto", "on", "off"):
-            raise InputError(f"option diffusion={diffusion!r}: expected auto, on or off")
-        if diffusion == "auto":
-            extra["diffusion"] = float(options.get("eta", 0.0)) != 0.0
-        else:
-            extra["diffusion"] = diffusion == "on"
-        extra |= {
-            "galilean": bool(options["galilean"]),
-            "smooth": bool(options["smooth_field"]),
-            "linear_gradient": tuple(
-                tuple(float(v) for v in row) for row in setup.linear_gradient
-            ),
-        }
-    scheme = get_scheme(name, **extra)
-    setup.scheme = scheme
+def with_scheme(setup: Setup, scheme) -> Setup:
+    """``setup`` with the magnetic ``scheme`` and its initial field: B from the analytic
+    curl for direct induction, the periodic part of A for the vector potential, so both
+    schemes start from the same field."""
+    state = setup.state
     if scheme.magnetic and setup.vector_potential is not None:
-        x = np.asarray(setup.state.position, dtype=np.float64)
+        x = np.asarray(state.position, dtype=np.float64)
         magnetic, cleaning = scheme.initial_magnetic(
             x, setup.vector_potential, setup.magnetic_field
         )
-        dtype = setup.state.position.dtype
-        setup.state = setup.state.replace(
+        dtype = state.position.dtype
+        state = state.replace(
             magnetic=jnp.asarray(magnetic, dtype=dtype),
             cleaning=jnp.asarray(cleaning, dtype=dtype),
             magnetic_field=jnp.asarray(setup.magnetic_field(x), dtype=dtype),
         )
-    return setup
+    return dataclasses.replace(setup, state=state, scheme=scheme)
 
 
-__all__ = ["PROBLEMS", "Problem", "Setup", "build_setup", "get_problem", "problem_options"]
+__all__ = [
+    "PROBLEMS",
+    "Problem",
+    "Setup",
+    "build_setup",
+    "get_problem",
+    "list_problems",
+    "problem_options",
+]

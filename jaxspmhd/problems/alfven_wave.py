@@ -9,19 +9,37 @@ the linear gradient G_zy = B_x.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..box import Box
-from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_setup,
+    make_state,
+    t_end_option,
+)
 
-DEFAULTS = {
-    "n": 16,
-    "amplitude": 0.1,
-    "t_end": 0.3,
+
+@dataclass(frozen=True)
+class AlfvenWaveOptions:
+    """Options of the circularly polarised Alfven wave."""
+
+    n: int = option(int, 16, "particles per unit length", low=4)
+    amplitude: float = option(float, 0.1, "transverse field amplitude", low=0.0)
+    pressure: float = option(float, 0.1, "background pressure", low=0.0, low_open=True)
+    t_end: float = t_end_option(0.3)
+
+
+SHARED_DEFAULTS = {
     "gamma": 5.0 / 3.0,
     "alpha": 0.0,
     "alpha_u": 0.0,
-    "pressure": 0.1,
     "kernel": "quintic",
     "scheme": "vector-potential",
 }
@@ -80,5 +98,9 @@ def wave_phase(position, field):
 
 
 PROBLEM = Problem(
-    "alfven-wave", "3D circularly polarised Alfven wave (Toth 2000)", DEFAULTS, build
+    "alfven-wave",
+    "3D circularly polarised Alfven wave (Toth 2000)",
+    AlfvenWaveOptions,
+    build,
+    SHARED_DEFAULTS,
 )

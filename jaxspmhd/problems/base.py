@@ -1,4 +1,4 @@
-"""What every problem provides: a set-up from options, its defaults and its figures."""
+"""What every problem provides: a set-up from its options, and the helpers that build it."""
 
 from __future__ import annotations
 
@@ -9,59 +9,61 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from ..kernels import get_kernel
-from ..state import Config, Params, State
-
-
-@dataclass
-class Setup:
-    """A ready-to-run problem: initial state (rates not yet filled), configuration,
-    parameters and output times (the last is t_end)."""
-
-    state: State
-    config: Config
-    params: Params
-    output_times: np.ndarray
-    options: dict[str, Any] = field(default_factory=dict)
-    # Magnetic set-up: A(x) and its analytic curl B(x) on (N, 3) numpy positions, and
-    # the constant gradient G of the non-periodic part of A (A = A_periodic + G x).
-    vector_potential: Callable | None = None
-    magnetic_field: Callable | None = None
-    linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    scheme: Any = None
+from jaxspmhd.core.kernels import KERNELS, get_kernel
+from jaxspmhd.core.options import Option, option
+from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.run.setup import Setup
 
 
 @dataclass(frozen=True)
 class Problem:
+    """A problem: its name and one-line description, its own options (a frozen
+    dataclass whose fields carry an :class:`~jaxspmhd.core.options.Option` each), its
+    defaults for the shared options and physical parameters, and ``build``, which
+    turns the parsed options (a dict of every option by name) into a :class:`Setup`."""
+
     name: str
     description: str
-    defaults: dict[str, Any]
+    options: type
     build: Callable[[dict[str, Any]], Setup]
-    plot: Callable | None = None
+    defaults: dict[str, Any] = field(default_factory=dict)
 
 
-# Options every problem accepts besides its own and the Params fields.
-COMMON_OPTIONS: dict[str, Any] = {
-    "dtype": "float32",
-    "kernel": "cubic",
-    "h_fact": 0.0,  # 0: the kernel's default
-    "newton_iterations": 2,
-    "reevaluate_density": True,
-    "skin": 0.2,
-    "neighbour_search": "cells",
-    "batch_size": 2048,
-    "n_outputs": 4,
-    "scheme": "hydro",
-    "galilean": False,  # vector potential: (v_a - v_b) . A_a form of Eq. 5
-    "smooth_field": True,  # vector potential: smooth B with Eq. 10 for the force
-    # artificial resistivity: "auto" (on for direct induction, off for the vector
-    # potential), "on" or "off"; the switch scales alpha_b by h |grad B| / |B|
-    "resistivity": "auto",
-    "resistivity_switch": False,
-    # vector potential: the eta lap A sums of Eq. 11-12, "auto" (on when eta != 0),
-    # "on" (also for eta = 0, so the run can be differentiated in eta) or "off"
-    "diffusion": "auto",
+SCHEME_NAMES = ("hydro", "vector-potential", "direct-induction")
+
+# Options every problem accepts besides its own, its scheme's and the Params fields.
+COMMON_OPTIONS: dict[str, Option] = {
+    "scheme": Option(str, "hydro", "magnetic scheme", choices=SCHEME_NAMES),
+    "dtype": Option(
+        str, "float32", "floating-point precision", choices=("float32", "float64")
+    ),
+    "kernel": Option(str, "cubic", "SPH kernel", choices=tuple(sorted(KERNELS))),
+    "h_fact": Option(
+        float, 0.0, "h = h_fact (m / rho)^(1/3); 0: the kernel's default", low=0.0, high=4.0
+    ),
+    "newton_iterations": Option(
+        int, 2, "Newton-Raphson iterations of the h solve", low=0, high=50
+    ),
+    "reevaluate_density": Option(bool, True, "one more density loop after the h solve"),
+    "skin": Option(
+        float,
+        0.2,
+        "neighbour-list skin in units of the search radius",
+        low=0.0,
+        high=2.0,
+        low_open=True,
+    ),
+    "neighbour_search": Option(
+        str, "cells", "host neighbour search", choices=("cells", "tree")
+    ),
+    "batch_size": Option(int, 2048, "particles per chunk of the pair loops", low=1),
+    "n_outputs": Option(int, 4, "snapshots after the initial one (equally spaced)", low=1),
 }
+
+
+def t_end_option(default: float) -> Any:
+    """The end time every problem declares (its own default)."""
+    return option(float, default, "end time", low=0.0, low_open=True)
 
 
 def make_config(options: dict[str, Any], **fixed) -> Config:
@@ -81,8 +83,9 @@ def make_config(options: dict[str, Any], **fixed) -> Config:
 
 
 def make_params(options: dict[str, Any]) -> Params:
+    """The physical parameters among ``options``, as arrays of the options' dtype."""
     names = Params.names()
-    values = {k: float(v) for k, v in options.items() if k in names}
+    values = {k: v for k, v in options.items() if k in names}
     return Params(**values).astype(options["dtype"])
 
 

@@ -10,20 +10,27 @@ B = curl A = (0.75, -sign(x), 0); the direct-induction scheme starts from that B
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..reference import mhd1d
-from .base import Problem, Setup, make_setup
-from .sod import shock_tube_state
+from jaxspmhd.problems.base import Problem, Setup, make_setup, t_end_option
+from jaxspmhd.problems.sod import ShockTubeOptions, shock_tube_state
+from jaxspmhd.reference import mhd1d
 
 LEFT = mhd1d.BRIO_WU_LEFT
 RIGHT = mhd1d.BRIO_WU_RIGHT
 BX = mhd1d.BRIO_WU_BX
 
-DEFAULTS = {
-    "n": 48,
-    "width": 16,
-    "t_end": 0.1,
+
+@dataclass(frozen=True)
+class BrioWuOptions(ShockTubeOptions):
+    """Options of the Brio-Wu shock tube (the Sod tube's lattice)."""
+
+    t_end: float = t_end_option(0.1)
+
+
+SHARED_DEFAULTS = {
     "gamma": 2.0,
     "alpha": 1.0,
     "alpha_u": 1.0,
@@ -95,24 +102,10 @@ def l1_errors(x, values, t, lo=-0.5, hi=0.5):
     }
 
 
-def plot(snapshot):
-    from ..plotting import profile_figure
-
-    x, values = sph_profiles(snapshot, snapshot["pressure"])
-    xr, ref = reference_profiles(snapshot["time"])
-    labels = {"rho": r"$\rho$", "vx": r"$v_x$", "vy": r"$v_y$", "By": r"$B_y$", "p": r"$P$"}
-    return profile_figure(
-        x,
-        values,
-        xr,
-        ref,
-        labels,
-        "1D HLLD grid",
-        f"Brio-Wu (3D, {snapshot['parameters']['scheme']})",
-        snapshot["time"],
-    )
-
-
 PROBLEM = Problem(
-    "brio-wu", "3D Brio-Wu MHD shock tube, gamma = 2, t_end = 0.1", DEFAULTS, build, plot
+    "brio-wu",
+    "3D Brio-Wu MHD shock tube, gamma = 2, t_end = 0.1",
+    BrioWuOptions,
+    build,
+    SHARED_DEFAULTS,
 )

@@ -10,36 +10,51 @@ With ``nz = 0`` the box is the unit cube with n^3 particles (the benchmark set-u
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..box import Box
-from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_setup,
+    make_state,
+    t_end_option,
+)
 
 RHO0 = 25.0 / (36.0 * np.pi)
 P0 = 5.0 / (12.0 * np.pi)
 B0 = 1.0 / np.sqrt(4.0 * np.pi)
 TWO_PI = 2.0 * np.pi
 
-DEFAULTS = {
-    "n": 64,
-    "nz": 8,
-    "t_end": 0.5,
+
+@dataclass(frozen=True)
+class OrszagTangOptions:
+    """Options of the Orszag-Tang vortex."""
+
+    n: int = option(int, 64, "particles per unit length", low=8)
+    nz: int = option(int, 8, "lattice layers in z (0: n, the unit cube); >= 6", low=0)
+    viscosity_switch: bool = option(bool, True, "time-dependent viscosity switch")
+    t_end: float = t_end_option(0.5)
+
+
+SHARED_DEFAULTS = {
     "gamma": 5.0 / 3.0,
     "alpha": 1.0,
     "alpha_u": 1.0,
     "kernel": "cubic",
     "scheme": "vector-potential",
-    "viscosity_switch": True,
-    # One density loop per step (measured: the same energy drift and density to 0.27%
-    # as three loops over 100 steps, h residual < 6e-4) and 2048-particle chunks
-    # (fastest measured at 32^3 with XLA's own reduction loops: all rates 0.098 s
-    # against 0.109-0.129 s for 512 and 4096); see README, Performance.
+    # One density loop per step and 2048-particle chunks, measured fastest at the same
+    # accuracy (docs/performance.md).
     "newton_iterations": 1,
     "reevaluate_density": False,
     "batch_size": 2048,
     # Lists are built at the next step's drifted positions, so the skin only covers h
-    # changes (at most 0.84% per step over 300 steps at 32^3): 0.02 gives K = 72 where
-    # 0.05 gives 80, and the pair loops cost in proportion to K (README, Performance).
+    # changes; the pair loops cost in proportion to K (docs/performance.md).
     "skin": 0.02,
 }
 
@@ -96,39 +111,10 @@ def build(options) -> Setup:
     )
 
 
-def plot(snapshot):
-    """Density, pressure and |B| of the middle z layer."""
-    import matplotlib.pyplot as plt
-
-    x = np.asarray(snapshot["position"])
-    z = x[:, 2]
-    mid = np.abs(z - np.median(z)) <= 0.5 * (np.max(z) - np.min(z)) / max(
-        len(np.unique(np.round(z, 6))), 1
-    )
-    b = np.linalg.norm(np.asarray(snapshot["magnetic_field"]), axis=1)
-    panels = {
-        r"$\rho$": np.asarray(snapshot["density"]),
-        r"$P$": np.asarray(snapshot["pressure"]),
-        r"$|B|$": b,
-    }
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
-    for ax, (label, value) in zip(axes, panels.items(), strict=True):
-        sc = ax.scatter(x[mid, 0], x[mid, 1], c=value[mid], s=4, cmap="viridis")
-        ax.set_aspect("equal")
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1)
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
-        fig.colorbar(sc, ax=ax, label=label)
-    scheme = snapshot["parameters"].get("scheme", "")
-    fig.suptitle(f"Orszag-Tang vortex ({scheme}), t = {snapshot['time']:.3f}")
-    return fig
-
-
 PROBLEM = Problem(
     "orszag-tang",
     "3D Orszag-Tang vortex (paper Sect. 3.4), gamma = 5/3, t_end = 0.5",
-    DEFAULTS,
+    OrszagTangOptions,
     build,
-    plot,
+    SHARED_DEFAULTS,
 )

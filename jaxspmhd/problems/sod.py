@@ -10,24 +10,51 @@ spacings (a multiple of 2), several smoothing lengths.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..box import Box
-from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_setup,
+    make_state,
+    t_end_option,
+)
 
 LEFT = (1.0, 0.0, 1.0)
 RIGHT = (0.125, 0.0, 0.1)
 
-DEFAULTS = {
-    "n": 48,  # particles per unit length in the dense (left) state
-    "width": 16,  # cross-section in dense lattice spacings (even)
+
+@dataclass(frozen=True)
+class ShockTubeOptions:
+    """The lattice of a shock tube: two cubic lattices, dense on the left."""
+
+    n: int = option(
+        int, 48, "particles per unit length in the dense (left) state", low=4, multiple_of=2
+    )
+    width: int = option(
+        int, 16, "cross-section in dense lattice spacings", low=2, multiple_of=2
+    )
+
+
+@dataclass(frozen=True)
+class SodOptions(ShockTubeOptions):
+    """Options of the Sod shock tube."""
+
+    t_end: float = t_end_option(0.2)
+
+
+SHARED_DEFAULTS = {
     # A cubic lattice stretched 2:1 by the rarefaction leaves the cubic spline (h_fact
-    # 1.2) with a resolution-independent plateau error (L1 0.0166 -> 0.0155 from n = 32
-    # to 64); Wendland C4 with h_fact 1.6 (137 neighbours, no pairing instability)
-    # converges (0.0170 -> 0.0117).
+    # 1.2) with a resolution-independent plateau error; Wendland C4 with h_fact 1.6
+    # (137 neighbours, no pairing instability) converges (docs/validation.md).
     "kernel": "wendland-c4",
     "h_fact": 1.6,
-    "t_end": 0.2,
     "gamma": 5.0 / 3.0,
     "alpha": 1.0,
     "alpha_u": 1.0,
@@ -81,7 +108,7 @@ def build(options) -> Setup:
 
 def exact_profiles(x, t, gamma):
     """Exact (rho, v_x, P, u) at positions x, from the independent Riemann solver."""
-    from ..reference import exact_riemann
+    from jaxspmhd.reference import exact_riemann
 
     rho, v, p = exact_riemann(x, t, LEFT, RIGHT, gamma)
     return rho, v, p, p / ((gamma - 1.0) * rho)
@@ -95,12 +122,6 @@ def density_l1_error(position, density, t, gamma, lo=-0.5, hi=0.5) -> float:
     return float(np.mean(np.abs(np.asarray(density)[sel] - exact)))
 
 
-def plot(snapshot):
-    from ..plotting import shock_tube_figure
-
-    return shock_tube_figure(snapshot, exact_profiles, title="Sod shock tube (3D)")
-
-
 PROBLEM = Problem(
-    "sod", "3D Sod shock tube, gamma = 5/3, t_end = 0.2", DEFAULTS, build, plot
+    "sod", "3D Sod shock tube, gamma = 5/3, t_end = 0.2", SodOptions, build, SHARED_DEFAULTS
 )

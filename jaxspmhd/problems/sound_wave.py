@@ -7,21 +7,41 @@ density perturbation to first order; v_x = c A sin(k x), u = u0 (1 + (gamma - 1)
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..box import Box
-from .base import Problem, Setup, cubic_lattice, make_config, make_setup, make_state
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_setup,
+    make_state,
+    t_end_option,
+)
 
-DEFAULTS = {
-    "n": 16,  # particles per unit length
-    "amplitude": 1e-4,
-    "t_end": 1.0,
+
+@dataclass(frozen=True)
+class SoundWaveOptions:
+    """Options of the periodic linear sound wave."""
+
+    n: int = option(int, 16, "particles per unit length", low=4)
+    amplitude: float = option(
+        float, 1e-4, "velocity amplitude in sound speeds", low=0.0, high=1.0
+    )
+    pressure: float = option(float, 1.0, "background pressure", low=0.0, low_open=True)
+    t_end: float = t_end_option(1.0)
+
+
+SHARED_DEFAULTS = {
     "gamma": 5.0 / 3.0,
     "alpha": 0.0,
     "alpha_u": 0.0,
-    "pressure": 1.0,
-    # The cubic spline on a cubic lattice carries sound 1.2% too fast at any resolution
-    # (n = 16 and 24 alike); the M6 quintic is within 0.05%.
+    # The cubic spline on a cubic lattice carries sound 1.2% too fast at any resolution;
+    # the M6 quintic is within 0.05% (docs/validation.md).
     "kernel": "quintic",
 }
 
@@ -70,10 +90,6 @@ def wave_phase(position, velocity, k=2 * np.pi):
     return float(np.hypot(s, c)), float(np.arctan2(c, s))
 
 
-def plot(snapshot):
-    from ..plotting import sound_wave_figure
-
-    return sound_wave_figure(snapshot)
-
-
-PROBLEM = Problem("sound-wave", "3D periodic linear sound wave", DEFAULTS, build, plot)
+PROBLEM = Problem(
+    "sound-wave", "3D periodic linear sound wave", SoundWaveOptions, build, SHARED_DEFAULTS
+)

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 
@@ -74,13 +75,23 @@ def _sample_side(s, rho_k, u_k, p_k, p_star, u_star, gamma, sign):
     return rho, sign * -u, p
 
 
-def exact_riemann(x, t, left, right, gamma, x0=0.0):
+def exact_riemann(
+    x: ArrayLike,
+    t: float,
+    left: tuple[float, float, float],
+    right: tuple[float, float, float],
+    gamma: float,
+    x0: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Density, velocity and pressure at positions x and time t > 0.
 
     Args:
       x: array of positions.
-      left, right: (rho, u, p) of the two initial states, interface at x0.
+      t: time.
+      left: (rho, u, p) of the initial state for x < x0.
+      right: (rho, u, p) of the initial state for x >= x0.
       gamma: adiabatic index.
+      x0: position of the interface.
     """
     x = np.asarray(x, dtype=np.float64)
     if t <= 0:

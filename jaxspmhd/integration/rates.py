@@ -1,0 +1,183 @@
+"""The rates of one evaluation: h and density, the scheme's field loops, the force loop
+(accelerations, du/dt, the viscosity switch, the induction rates) and the timestep they
+allow. Terms only: nothing here knows about time integration."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from jaxspmhd.core import eos
+from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.neighbours.lists import NeighbourList
+from jaxspmhd.schemes import HYDRO
+from jaxspmhd.sph import mhd
+from jaxspmhd.sph.hydro import hydro_rates, viscosity_switch_rate
+from jaxspmhd.sph.operators import solve_density
+
+
+class Rates(NamedTuple):
+    density: jax.Array
+    smoothing_length: jax.Array
+    omega: jax.Array
+    acceleration: jax.Array
+    energy_rate: jax.Array
+    alpha_rate: jax.Array
+    signal_speed: jax.Array
+    magnetic_rate: jax.Array
+    cleaning_rate: jax.Array
+    magnetic_field: jax.Array
+    magnetic_divergence: jax.Array
+
+
+def viscosity_alpha(config: Config, params: Params, state: State):
+    """Per-particle viscosity: the evolved switch value, or the parameter alpha for
+    constant viscosity (so alpha can be differentiated and vmapped)."""
+    if config.viscosity_switch:
+        return state.viscosity_alpha
+    return jnp.broadcast_to(params.alpha, state.viscosity_alpha.shape).astype(
+        state.viscosity_alpha.dtype
+    )
+
+
+def density_of(config: Config, state: State, nbr: NeighbourList, iterations=None):
+    """Density, h and Omega of ``state`` with the configuration's h solve (starting
+    from the state's h; ``iterations`` overrides the Newton count)."""
+    return solve_density(
+        config.kernel,
+        state.mass,
+        state.smoothing_length,
+        nbr,
+        config.box,
+        state.position,
+        h_fact=config.h_fact,
+        iterations=config.newton_iterations if iterations is None else iterations,
+        batch_size=config.batch_size,
+        reevaluate=config.reevaluate_density if iterations is None else True,
+    )
+
+
+def compute_rates(
+    config: Config,
+    params: Params,
+    state: State,
+    nbr: NeighbourList,
+    time,
+    scheme=HYDRO,
+) -> Rates:
+    """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
+    d alpha/dt and the induction rates."""
+    dens = density_of(config, state, nbr)
+    field = scheme.field(config, params, state, dens, nbr)
+    magnetic_field = field.force_field if scheme.magnetic and config.lorentz_force else None
+    # The fast speed (sound speed without the Lorentz force) sets c_h; computed here as
+    # in hydro_rates (XLA merges the two) so the induction fields exist before the loop.
+    fast = eos.sound_speed(config, params, dens.density, state.internal_energy)
+    if magnetic_field is not None:
+        fast = mhd.fast_speed(fast, magnetic_field, dens.density)
+    kernel = config.kernel
+    hydro = hydro_rates(
+        config,
+        params,
+        state.position,
+        state.velocity,
+        state.mass,
+        dens.smoothing_length,
+        dens.density,
+        dens.omega,
+        state.internal_energy,
+        viscosity_alpha(config, params, state),
+        nbr,
+        magnetic_field=magnetic_field,
+        extra_fields=scheme.induction_fields(config, params, state, dens, field, fast),
+        extra_term=lambda a, b, pair, geom: scheme.induction_term(kernel, a, b, pair, geom),
+    )
+    acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
+    du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
+    if config.external_acceleration is not None:
+        acc = acc + config.external_acceleration(state.position, time, params)
+    if config.viscosity_switch:
+        alpha_rate = viscosity_switch_rate(
+            params,
+            state.viscosity_alpha,
+            hydro.velocity_divergence,
+            dens.smoothing_length,
+            hydro.sound_speed,
+        )
+    else:
+        alpha_rate = jnp.zeros_like(state.viscosity_alpha)
+    induction = scheme.induction_rates(
+        config,
+        params,
+        state,
+        dens,
+        field,
+        hydro.extra,
+        hydro.velocity_divergence,
+        hydro.sound_speed,
+    )
+    if config.eos == "adiabatic":
+        du = du + induction.heating
+    return Rates(
+        dens.density,
+        dens.smoothing_length,
+        dens.omega,
+        acc,
+        du,
+        alpha_rate,
+        hydro.signal_speed,
+        induction.magnetic_rate,
+        induction.cleaning_rate,
+        field.force_field,
+        induction.divergence,
+    )
+
+
+def timestep(params: Params, smoothing_length, signal_speed, acceleration):
+    """Global dt = min(C_cour h / v_sig, C_force sqrt(h / |a|), C_cour h^2 / eta) over
+    particles (v_sig holds the fast magnetosonic speed in MHD; the last limit is the
+    explicit diffusion's, active for eta > 0)."""
+    dt_courant = params.c_courant * jnp.min(smoothing_length / signal_speed)
+    acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
+    tiny = jnp.finfo(acc.dtype).tiny
+    dt_force = params.c_force * jnp.min(jnp.sqrt(smoothing_length / jnp.maximum(acc, tiny)))
+    eta = jnp.maximum(jnp.max(jnp.asarray(params.eta)), 0.0)
+    dt_diffusion = (
+        params.c_courant * jnp.min(smoothing_length) ** 2 / jnp.where(eta > 0, eta, 1.0)
+    )
+    dt = jnp.minimum(dt_courant, dt_force)
+    return jnp.where(eta > 0, jnp.minimum(dt, dt_diffusion), dt)
+
+
+def _with_rates(state: State, rates: Rates, params: Params) -> State:
+    return state.replace(
+        density=rates.density,
+        smoothing_length=rates.smoothing_length,
+        omega=rates.omega,
+        acceleration=rates.acceleration,
+        energy_rate=rates.energy_rate,
+        alpha_rate=rates.alpha_rate,
+        signal_speed=rates.signal_speed,
+        magnetic_rate=rates.magnetic_rate,
+        cleaning_rate=rates.cleaning_rate,
+        magnetic_field=rates.magnetic_field,
+        magnetic_divergence=rates.magnetic_divergence,
+        dt=timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration),
+    )
+
+
+def initialise(
+    config: Config, params: Params, state: State, nbr: NeighbourList, scheme=HYDRO
+) -> State:
+    """Fill the rates and the first dt of a freshly built state (solves h first).
+
+    Imposes the prescribed velocity in kinematic mode.
+    """
+    if config.prescribed_velocity is not None:
+        state = state.replace(
+            velocity=config.prescribed_velocity(state.position, state.time, params)
+        )
+    rates = compute_rates(config, params, state, nbr, state.time, scheme)
+    return _with_rates(state, rates, params)

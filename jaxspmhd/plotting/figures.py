@@ -1,0 +1,140 @@
+"""Figures from run directories (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from jaxspmhd.run import io  # noqa: E402
+
+
+def load_for_plot(path) -> dict:
+    """A snapshot as plain numpy arrays plus time and parameters."""
+    state, meta = io.read_snapshot(path)
+    snap = {k: np.asarray(getattr(state, k)) for k in io.STATE_DATASETS}
+    snap["time"] = float(state.time)
+    snap["parameters"] = meta["parameters"]
+    with __import__("h5py").File(path, "r") as f:
+        snap["pressure"] = f["PartType0/Pressures"][()]
+    return snap
+
+
+def shock_tube_figure(snap, exact_profiles, title: str):
+    """rho, v_x, P, u against x, with the exact solution, over -0.5 <= x <= 0.5."""
+    t = snap["time"]
+    gamma = float(snap["parameters"]["gamma"])
+    x = snap["position"][:, 0]
+    sel = (x >= -0.5) & (x <= 0.5)
+    xs = np.linspace(-0.5, 0.5, 1001)
+    exact = exact_profiles(xs, t, gamma)
+    sph = (
+        snap["density"],
+        snap["velocity"][:, 0],
+        snap["pressure"],
+        snap["internal_energy"],
+    )
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+    for ax, label, ours, ref in zip(
+        axes.flat, (r"$\rho$", r"$v_x$", r"$P$", r"$u$"), sph, exact, strict=True
+    ):
+        ax.plot(x[sel], ours[sel], ".", ms=1.5, alpha=0.4, label="jaxspmhd")
+        ax.plot(xs, ref, "k-", lw=1, label="exact")
+        ax.set_ylabel(label)
+    for ax in axes[1]:
+        ax.set_xlabel("x")
+    axes[0, 0].legend(loc="upper right", markerscale=6)
+    fig.suptitle(f"{title}, t = {t:.3g}")
+    fig.tight_layout()
+    return fig
+
+
+def profile_figure(x, values, x_ref, reference, labels, ref_label, title, t):
+    """Profiles against x with a reference curve, one panel per field, -0.5 <= x <= 0.5."""
+    keys = list(labels)
+    cols = 3 if len(keys) > 4 else 2
+    rows = int(np.ceil(len(keys) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.2 * rows), sharex=True)
+    sel = (x >= -0.5) & (x <= 0.5)
+    ref_sel = (x_ref >= -0.5) & (x_ref <= 0.5)
+    for ax, key in zip(axes.flat, keys, strict=False):
+        ax.plot(x[sel], values[key][sel], ".", ms=1.5, alpha=0.4, label="jaxspmhd")
+        ax.plot(x_ref[ref_sel], reference[key][ref_sel], "k-", lw=1, label=ref_label)
+        ax.set_ylabel(labels[key])
+        ax.set_xlabel("x")
+    for ax in list(axes.flat)[len(keys) :]:
+        ax.axis("off")
+    axes.flat[0].legend(loc="best", markerscale=6)
+    fig.suptitle(f"{title}, t = {t:.3g}")
+    fig.tight_layout()
+    return fig
+
+
+def sound_wave_figure(snap):
+    """v_x against x with the linear travelling-wave solution."""
+    t = snap["time"]
+    params = snap["parameters"]
+    amp, gamma, p0 = (
+        float(params["amplitude"]),
+        float(params["gamma"]),
+        float(params["pressure"]),
+    )
+    c = np.sqrt(gamma * p0)
+    x = snap["position"][:, 0]
+    xs = np.linspace(0, 1, 400)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(x, snap["velocity"][:, 0] / (c * amp), ".", ms=2, alpha=0.5, label="jaxspmhd")
+    ax.plot(xs, np.sin(2 * np.pi * (xs - c * t)), "k-", lw=1, label="linear theory")
+    ax.set_xlabel("x")
+    ax.set_ylabel(r"$v_x / (c_s A)$")
+    ax.set_title(f"Sound wave, t = {t:.3g}")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def diagnostics_figure(diag: dict[str, np.ndarray]):
+    """Energies and relative total-energy change against time."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for key in ("E_kin", "E_therm", "E_mag", "E_tot"):
+        ax1.plot(diag["t"], diag[key], label=key)
+    ax1.set_ylabel("energy")
+    ax1.legend()
+    e0 = diag["E_tot"][0]
+    ax2.plot(diag["t"], (diag["E_tot"] - e0) / abs(e0) if e0 else diag["E_tot"])
+    ax2.set_ylabel(r"$\Delta E_{tot} / E_{tot}(0)$")
+    ax2.set_xlabel("t")
+    fig.tight_layout()
+    return fig
+
+
+def plot_run(run_dir) -> list[Path]:
+    """Write the problem figure of the last snapshot and the diagnostics figure."""
+    from jaxspmhd.plotting.problems import FIGURES
+
+    run_dir = Path(run_dir)
+    meta = json.loads((run_dir / "run.json").read_text())
+    snapshots = io.list_snapshots(run_dir)
+    if not snapshots:
+        raise FileNotFoundError(f"no snapshot_NNNN.hdf5 in {run_dir}")
+    written = []
+    figure = FIGURES.get(meta["problem"])
+    if figure is not None:
+        fig = figure(load_for_plot(snapshots[-1]))
+        path = run_dir / f"{meta['problem']}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+    diag_path = run_dir / "diagnostics.csv"
+    if diag_path.exists():
+        fig = diagnostics_figure(io.read_diagnostics(diag_path))
+        path = run_dir / "diagnostics.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+    return written

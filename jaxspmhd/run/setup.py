@@ -1,0 +1,32 @@
+"""A ready-to-run problem: the initial state with its configuration, parameters and
+output times."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from jaxspmhd.core.state import Config, Params, State
+
+
+@dataclass(frozen=True)
+class Setup:
+    """A ready-to-run problem: initial state (rates not yet filled), configuration,
+    parameters, output times (the last is t_end), the options it was built from and its
+    magnetic scheme. Frozen: derive a changed one with ``dataclasses.replace``."""
+
+    state: State
+    config: Config
+    params: Params
+    output_times: np.ndarray
+    options: dict[str, Any] = field(default_factory=dict)
+    # Magnetic set-up: A(x) and its analytic curl B(x) on (N, 3) numpy positions, and
+    # the constant gradient G of the non-periodic part of A (A = A_periodic + G x).
+    vector_potential: Callable | None = None
+    magnetic_field: Callable | None = None
+    linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    scheme: Any = None
+    problem: str = "custom"

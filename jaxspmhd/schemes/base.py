@@ -1,0 +1,206 @@
+"""Magnetic schemes: small objects of pure functions with one interface, so
+``make_step(config, scheme)`` swaps the induction method with one argument.
+
+- ``Hydro``: no magnetic field.
+- ``DirectInduction``: B evolved with paper Eq. 1 in SPH form, with constrained
+  hyperbolic-parabolic cleaning (Tricco & Price 2012; Tricco, Price & Bate 2016).
+- ``VectorPotential``: A evolved with paper Eq. 5, the gauge scalar phi with Eq. 6,
+  B = curl A smoothed with Eq. 10 before the force, diffusion Eq. 11-12.
+
+Both MHD schemes take an artificial resistivity (on by default for direct induction,
+off for the vector potential, ``resistivity``) in the form of Price et al. (2018, PASA
+35, e031, Eqs. 32-35), with per-particle coefficients alpha_B = alpha_b or, with
+``resistivity_switch``, alpha_B = alpha_b min(h |grad B| / |B|, 1) (Tricco & Price
+2013, MNRAS 436, 2810).
+
+Interface (one step = density loop, the scheme's field loops, one force loop):
+``field`` gives the B of the force (the vector potential's curl and smoothing loops);
+``induction_fields`` and ``induction_term`` are summed inside the hydro force loop
+(:func:`jaxspmhd.sph.hydro.hydro_rates`), and ``induction_rates`` turns those sums into
+dB/dt (dA/dt), the cleaning rate, the resistive heating and div B.
+
+Pair differences use ``q_ab = q_a - q_b`` and ``grad_a W_ab``. The paper writes Eq. 5 and
+7 with the opposite sign of the kernel-gradient term (its ``A_ab d_i W_ab`` is
+``-(A_a - A_b) . grad_a W_ab``); both read the same in the continuum (Eq. 4 and div A),
+which is what is implemented. Eq. 12's ``rho_ij`` is the pair average
+``(rho_a + rho_b) / 2`` (its i, j are particle labels, a misprint for a, b).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.errors import InputError
+from jaxspmhd.core.options import Option
+from jaxspmhd.sph.operators import pair_sum
+
+SWITCH = ("auto", "on", "off")
+RESISTIVITY_OPTIONS = {
+    "resistivity": Option(
+        str,
+        "auto",
+        "artificial resistivity (auto: on for direct induction, off for vector potential)",
+        choices=SWITCH,
+    ),
+    "resistivity_switch": Option(
+        bool, False, "scale alpha_b by h |grad B| / |B| (Tricco & Price 2013)"
+    ),
+}
+
+
+def switch_value(choice: str, auto: bool) -> bool:
+    """An ``auto``/``on``/``off`` option as a bool, ``auto`` giving ``auto``."""
+    return auto if choice == "auto" else choice == "on"
+
+
+def check_flags(scheme, names: tuple[str, ...]) -> None:
+    """Raise :class:`InputError` unless each named field of ``scheme`` is a bool."""
+    for name in names:
+        value = getattr(scheme, name)
+        if not isinstance(value, (bool, np.bool_)):
+            raise InputError(f"{scheme.name}: {name} must be True or False, got {value!r}")
+
+
+class MagneticField(NamedTuple):
+    force_field: jax.Array  # (N, 3) B in the Lorentz force (smoothed for VP)
+    raw_field: jax.Array  # (N, 3) B before smoothing
+    divergence: jax.Array | None  # (N,) div B of the raw field (None: from the rates)
+    resistivity_alpha: jax.Array  # (N,) alpha_B of the artificial resistivity
+
+
+class InductionRates(NamedTuple):
+    magnetic_rate: jax.Array  # (N, 3)
+    cleaning_rate: jax.Array  # (N,)
+    heating: jax.Array  # (N,) du/dt from the artificial resistivity
+    divergence: jax.Array  # (N,) div B of the raw field
+
+
+def _geometry_fields(state, dens):
+    return {"m": state.mass, "inv_h": 1.0 / dens.smoothing_length}
+
+
+def _has_linear_part(gradient) -> bool:
+    return bool(np.any(np.asarray(gradient) != 0.0))
+
+
+def _safe_norm(v, axis=-1):
+    """|v| along ``axis`` with a finite derivative at v = 0."""
+    s = jnp.sum(v * v, axis=axis)
+    positive = s > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, s, 1.0)), 0.0)
+
+
+def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: bool):
+    """One loop over the pairs for the field ``b`` (N, 3): the kernel average of paper
+    Eq. 10 (``smooth``: Q_a = sum_b Q_b W_ab / sum_b W_ab over b and a itself, W at
+    h_a), div B, and the artificial-resistivity coefficient.
+
+    Derivatives in the difference form (Price 2012, Eq. 80): (d_j B_i)_a =
+    -(1/(Omega_a rho_a)) sum_b m_b (B_a - B_b)_i d_j W_ab(h_a); div B is its trace. With
+    ``switch`` the full tensor gives alpha_B = alpha_b min(h |grad B| / |B|, 1), |grad B|
+    the Frobenius norm (Tricco & Price 2013, Eq. 42); otherwise alpha_B = alpha_b.
+    Returns (smoothed or unchanged B, div B, alpha_B)."""
+    kernel = config.kernel
+    fields = {**_geometry_fields(state, dens), "B": b}
+
+    def term(a, b_, pair):
+        grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
+        b_ab = a["B"][:, None] - b_["B"]
+        if switch:
+            deriv = b_["m"] * b_ab[:, None, :] * grad[None, :, :]
+        else:
+            deriv = b_["m"] * jnp.sum(b_ab * grad, axis=0)
+        if not smooth:
+            return deriv, None
+        w = kernel.value_inv(pair.r, a["inv_h"])
+        return deriv, (w * b_["B"], w)
+
+    deriv, average = pair_sum(
+        term, fields, nbr, config.box, state.position, batch_size=config.batch_size
+    )
+    norm = dens.omega * dens.density
+    force_field = b
+    if smooth:
+        weighted, weights = average
+        h = dens.smoothing_length
+        w_self = kernel.value(jnp.zeros_like(h), h)
+        force_field = (weighted + w_self[:, None] * b) / (weights + w_self)[:, None]
+    alpha_b = jnp.broadcast_to(params.alpha_b, norm.shape).astype(norm.dtype)
+    if not switch:
+        return force_field, -deriv / norm, alpha_b
+    tensor = -deriv / norm[:, None, None]
+    divergence = jnp.trace(tensor, axis1=1, axis2=2)
+    grad_norm = jnp.sqrt(jnp.sum(tensor**2, axis=(1, 2)))
+    b_abs = jnp.sqrt(jnp.sum(b**2, axis=-1))
+    ratio = dens.smoothing_length * grad_norm / jnp.maximum(b_abs, 1e-30)
+    return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
+
+
+def resistive_pair(a, b, geom, quantity):
+    """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
+    dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
+    c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
+    + F_ab(h_b)/(Omega_b rho_b^2)], F = dW/dr <= 0, alpha_ab the pair mean of alpha_B
+    and v_sig,B = |v_ab x r_ab_hat| (so the resistivity is second order in smooth
+    flows). For Q = B the magnetic energy lost equals the heat gained pair by pair.
+    Returns (sum terms for Q without rho_a, heating)."""
+    v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
+    alpha = 0.5 * (a["alpha_b"] + b["alpha_b"])
+    f_a = geom.dw_a * a["f"]  # f = 1 / (Omega rho^2), from the hydro loop's fields
+    f_b = geom.dw_b * b["f"]
+    coeff = 0.5 * b["m"] * alpha * v_sig * (f_a + f_b)
+    b_ab = a["Bres"][:, None] - b["Bres"]
+    q_ab = a[quantity][:, None] - b[quantity]
+    return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0)
+
+
+def _resistive_fields(scheme, field):
+    if not scheme.resistivity:
+        return {}
+    return {"Bres": field.force_field, "alpha_b": field.resistivity_alpha}
+
+
+@runtime_checkable
+class MagneticScheme(Protocol):
+    """The interface every scheme implements (one step = density loop, the scheme's
+    field loops, one force loop). All methods are pure; array arguments are those of
+    the step (``dens`` the density loop's result, ``fast`` the fast magnetosonic speed).
+
+    - ``name``: the scheme's name on the command line; ``magnetic``: whether it carries
+      a field; ``OPTIONS``: the scheme's own options (``--set``), by name;
+      ``from_options(values, eta=..., linear_gradient=...)``: the scheme built from them.
+    - ``initial_magnetic(position, vector_potential, magnetic_field)``: the evolved
+      variable and its cleaning scalar at t = 0 from the problem's A(x) and B(x) (numpy).
+    - ``field(config, params, state, dens, nbr) -> MagneticField``: the B of the force
+      (the vector potential's curl and smoothing loops).
+    - ``induction_fields(...)`` and ``induction_term(kernel, a, b, pair, geom)``: the
+      per-particle fields and the pair terms summed inside the hydro force loop.
+    - ``induction_rates(...) -> InductionRates``: those sums turned into the rate of the
+      evolved variable, the cleaning rate, the resistive heating and div B.
+    - ``cleaning_energy(state)``: the energy held by the cleaning scalar.
+    """
+
+    name: str
+    magnetic: bool
+    OPTIONS: ClassVar[dict[str, Option]]
+
+    @classmethod
+    def from_options(cls, values: dict[str, Any], *, eta, linear_gradient): ...
+
+    def initial_magnetic(self, position, vector_potential, magnetic_field): ...
+
+    def field(self, config, params, state, dens, nbr) -> MagneticField: ...
+
+    def induction_fields(self, config, params, state, dens, field, fast) -> dict: ...
+
+    def induction_term(self, kernel, a, b, pair, geom): ...
+
+    def induction_rates(
+        self, config, params, state, dens, field, sums, div_v, fast
+    ) -> InductionRates: ...
+
+    def cleaning_energy(self, state) -> float: ...

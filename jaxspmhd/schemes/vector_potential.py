@@ -1,0 +1,194 @@
+"""Vector potential: A evolved with paper Eq. 5, the gauge scalar phi with Eq. 6,
+B = curl A smoothed with Eq. 10 before the force, diffusion Eq. 11-12."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.errors import InputError
+from jaxspmhd.core.options import Option
+from jaxspmhd.schemes.base import (
+    RESISTIVITY_OPTIONS,
+    SWITCH,
+    InductionRates,
+    MagneticField,
+    _geometry_fields,
+    _has_linear_part,
+    _resistive_fields,
+    check_flags,
+    field_loop,
+    resistive_pair,
+    switch_value,
+)
+from jaxspmhd.sph.operators import merge_fields, pair_sum
+
+
+@dataclass(frozen=True)
+class VectorPotential:
+    """A = A_periodic + G x (G a constant matrix, ``linear_gradient``, so uniform fields
+    live in periodic boxes: pair differences add G dx_ab with the minimum image).
+
+    dA_a/dt = -(1/(Omega_a rho_a)) sum_b m_b [v_a . A_ab - phi_ab] grad_a W (paper Eq. 5)
+      or, with ``galilean``, [-A_a . v_ab - phi_ab] (gauge phi' = phi - v . A, SWIFT 2024);
+      plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12),
+    dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
+      c_h = cleaning_speed x fast speed, div A from Eq. 7,
+    B = curl A (SPH curl with Omega), smoothed with Eq. 10 for the force when ``smooth``
+    (one loop for the curl, one for the smoothing and div B).
+
+    ``diffusion``: whether the force loop sums the Laplacian of Eq. 11-12. Default on,
+    so the rates stay differentiable in eta at eta = 0; off only for runs without
+    diffusion (the set-ups' ``diffusion=auto`` with eta = 0, where the term is zero),
+    which saves its three sums in the force loop (docs/performance.md).
+    :class:`jaxspmhd.run.driver.Run` refuses a run with it off and eta non-zero.
+    """
+
+    name: str = "vector-potential"
+    galilean: bool = False
+    smooth: bool = True
+    linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    resistivity: bool = False
+    resistivity_switch: bool = False
+    diffusion: bool = True
+    magnetic = True
+    OPTIONS: ClassVar[dict[str, Option]] = {
+        "galilean": Option(
+            bool, False, "Galilean-invariant (v_a - v_b) . A_a form of Eq. 5"
+        ),
+        "smooth_field": Option(bool, True, "smooth B with Eq. 10 before the force"),
+        "diffusion": Option(
+            str, "auto", "sum eta lap A (Eq. 11-12); auto: when eta != 0", choices=SWITCH
+        ),
+        **RESISTIVITY_OPTIONS,
+    }
+
+    def __post_init__(self):
+        check_flags(self, ("galilean", "smooth", "resistivity", "resistivity_switch"))
+        check_flags(self, ("diffusion",))
+        gradient = np.asarray(self.linear_gradient, dtype=np.float64)
+        if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
+            raise InputError(
+                f"vector-potential: linear_gradient must be a finite 3 x 3 matrix, got "
+                f"{self.linear_gradient!r}"
+            )
+
+    @classmethod
+    def from_options(cls, values, *, eta=0.0, linear_gradient=None) -> VectorPotential:
+        """The scheme from its parsed ``OPTIONS``; ``diffusion=auto`` sums the
+        Laplacian only when some ``eta`` is non-zero."""
+        gradient = linear_gradient if linear_gradient is not None else np.zeros((3, 3))
+        return cls(
+            galilean=bool(values["galilean"]),
+            smooth=bool(values["smooth_field"]),
+            linear_gradient=tuple(tuple(float(v) for v in row) for row in gradient),
+            resistivity=switch_value(values["resistivity"], False),
+            resistivity_switch=bool(values["resistivity_switch"]),
+            diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
+        )
+
+    def _gradient(self, dtype):
+        return jnp.asarray(np.asarray(self.linear_gradient, dtype=np.float64), dtype=dtype)
+
+    def initial_magnetic(self, position, vector_potential, magnetic_field):
+        """The periodic part A(x) - G x of the problem's vector potential."""
+        x = np.asarray(position, dtype=np.float64)
+        total = np.asarray(vector_potential(x))
+        return total - x @ np.asarray(self.linear_gradient).T, np.zeros(len(x))
+
+    def _difference(self, a, b, dx, gradient):
+        """A_a - A_b (3, K) including the linear part G dx_ab (skipped when G = 0)."""
+        a_ab = a["A"][:, None] - b["A"]
+        if _has_linear_part(self.linear_gradient):
+            a_ab = a_ab + gradient @ dx
+        return a_ab
+
+    def field(self, config, params, state, dens, nbr):
+        kernel = config.kernel
+        gradient = self._gradient(state.magnetic.dtype)
+        fields = {**_geometry_fields(state, dens), "A": state.magnetic}
+
+        def term(a, b, pair):
+            grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
+            a_ab = self._difference(a, b, pair.dx, gradient)
+            return b["m"] * jnp.cross(grad, a_ab, axis=0)
+
+        raw = (
+            -pair_sum(
+                term, fields, nbr, config.box, state.position, batch_size=config.batch_size
+            )
+            / (dens.omega * dens.density)[:, None]
+        )
+        force_field, div, alpha_b = field_loop(
+            config,
+            params,
+            state,
+            dens,
+            nbr,
+            raw,
+            smooth=self.smooth,
+            switch=self.resistivity and self.resistivity_switch,
+        )
+        return MagneticField(force_field, raw, div, alpha_b)
+
+    def cleaning_energy(self, state) -> float:
+        """The gauge scalar phi carries no energy."""
+        return 0.0
+
+    def induction_fields(self, config, params, state, dens, field, fast):
+        fields = {"A": state.magnetic, "phi": state.cleaning}
+        if self.galilean:
+            # -A_a . v_ab needs A itself, not a difference: the linear part G x_a enters
+            # with the particle's (wrapped) position, a gauge choice that jumps by G L at
+            # periodic faces (B is unaffected).
+            gradient = self._gradient(state.magnetic.dtype)
+            fields["A_total"] = state.magnetic + state.position @ gradient.T
+        return merge_fields(fields, _resistive_fields(self, field))
+
+    def induction_term(self, kernel, a, b, pair, geom):
+        gradient = self._gradient(pair.dx.dtype)
+        grad = geom.dw_a * geom.r_hat
+        a_ab = self._difference(a, b, pair.dx, gradient)
+        phi_ab = a["phi"] - b["phi"]
+        if self.galilean:
+            advect = -jnp.sum(a["A_total"][:, None] * geom.v_ab, axis=0)
+        else:
+            advect = jnp.sum(a["v"][:, None] * a_ab, axis=0)
+        rate = b["m"] * (advect - phi_ab) * grad
+        div = b["m"] * jnp.sum(a_ab * grad, axis=0)
+        lap = None
+        if self.diffusion:
+            rho_ab = 0.5 * (a["rho"] + b["rho"])
+            # Diffusion acts on the periodic part only: exact for the linear part G x.
+            lap = (b["m"] / rho_ab**2 * geom.dw_a * geom.inv_r) * (a["A"][:, None] - b["A"])
+        resistive = resistive_pair(a, b, geom, "A") if self.resistivity else None
+        return rate, div, lap, resistive
+
+    def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
+        rate, div, lap, resistive = sums
+        gradient = self._gradient(state.magnetic.dtype)
+        eta = jnp.broadcast_to(params.eta, dens.density.shape)
+        norm = dens.omega * dens.density
+        div_a = -div / norm
+        da = -rate / norm[:, None]
+        if lap is not None:
+            da = da + (2.0 * eta * dens.density)[:, None] * lap
+        heating = jnp.zeros_like(state.cleaning)
+        if resistive is not None:
+            # Heating from the B differences: the Ohmic loss of the same diffusion to
+            # leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
+            da = da + dens.density[:, None] * resistive[0]
+            heating = resistive[1]
+        # The state holds A_periodic = A - G x: as the particle moves, G x changes by
+        # G v dt on its own, so dA_periodic/dt = dA/dt - G v.
+        da = da - state.velocity @ gradient.T
+        c_h = params.cleaning_speed * fast
+        dphi = (
+            -(c_h**2) * div_a
+            - params.cleaning_damping * c_h * state.cleaning / dens.smoothing_length
+            - 0.5 * div_v * state.cleaning
+        )
+        return InductionRates(da, dphi, heating, field.divergence)

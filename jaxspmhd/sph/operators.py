@@ -1,0 +1,354 @@
+"""The one pair-sum primitive of the code and the SPH operators built on it.
+
+Every interaction is "gather both ends of each pair, compute a pair term, sum onto the
+particle". Neighbours are a padded (N, K) matrix (sentinel N); rows are processed in
+chunks of ``batch_size`` particles with ``lax.map`` (a scan over chunks, each chunk
+vectorised), which keeps the working set in cache (docs/performance.md).
+
+Layout: inside a pair term the neighbour axis K is last. Fields of the neighbours b are
+(K,) for scalars and (3, K) for vectors (gathered from component-first copies), the
+separation ``pair.dx`` is (3, K), the fields of particle a keep their own shapes ((3,)
+for vectors, so ``a["v"][:, None] - b["v"]`` is v_ab), and a term returns (..., K)
+arrays that are summed over K. With the short vector axis leading, every operation runs
+along K with unit stride.
+
+Sign conventions: ``dx = x_a - x_b`` (minimum image), ``grad_a W_ab = dW/dr dx / r``,
+``q_ab = q_a - q_b``. Operators follow Price (2012, J. Comp. Phys. 231, 759), with
+``Omega_a`` the grad-h term (the paper's ``f_a = 1 / Omega_a``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.kernels import Kernel
+from jaxspmhd.neighbours.lists import NeighbourList
+
+PyTree = Any
+DEFAULT_BATCH_SIZE = 2048
+
+
+class Pair(NamedTuple):
+    """Geometry of the pairs of one particle a with its K listed neighbours b."""
+
+    dx: jax.Array  # (3, K) x_a - x_b, minimum image
+    r: jax.Array  # (K,) |dx|, clamped away from zero where unused
+
+
+def merge_fields(*groups: dict) -> dict:
+    """The union of per-particle field dicts for one pair loop. A name given twice must
+    name the same array (a loop's own fields and a scheme's share the mass, say); two
+    different arrays under one name are an error, never a silent override."""
+    merged: dict = {}
+    for group in groups:
+        for name, value in group.items():
+            if name in merged and merged[name] is not value:
+                raise ValueError(
+                    f"pair field {name!r} is given twice with different values"
+                )
+            merged[name] = value
+    return merged
+
+
+def _gather(field, ids):
+    """``field[ids]`` for ids that may hold the padding id N: unsigned ids gathered in
+    clip mode, so padded entries read particle N - 1 (the callers mask them). Signed
+    ids would first be wrapped (a compare, add and select per gathered field and slot)
+    and a clamp to 0 adds a select; clip mode avoids both (docs/performance.md)."""
+    return jnp.take(field, ids.astype(jnp.uint32), axis=0, mode="clip")
+
+
+def pair_sum(
+    pair_term: Callable[[PyTree, PyTree, Pair], PyTree],
+    particles: PyTree,
+    neighbours,
+    box: Box,
+    position: jax.Array,
+    *,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+    with_max: bool = False,
+) -> PyTree:
+    """Sum ``pair_term(a, b, pair)`` over each particle's neighbours.
+
+    Args:
+      pair_term: function of the fields of particle a (a pytree of per-particle values),
+        the gathered fields of its K neighbours (trailing axis K: (K,) or (3, K)) and
+        their geometry; returns a pytree of (..., K) pair contributions.
+      particles: pytree of (N, ...) fields.
+      neighbours: a :class:`NeighbourList` (padded rows plus the flat list of pairs
+        beyond them) or a bare (N, K) id matrix padded with N.
+      box: domain (minimum image).
+      position: (N, 3) positions.
+      with_max: ``pair_term`` returns ``(sums, maxima)``; the second pytree is reduced
+        by a maximum over neighbours (its terms must be >= 0: padded slots give 0).
+    Returns:
+      pytree of (N, ...) reductions, the structure of ``pair_term``'s output.
+    """
+    if isinstance(neighbours, NeighbourList):
+        indices, extra_rows, extra_cols = (
+            neighbours.indices,
+            neighbours.extra_rows,
+            neighbours.extra_cols,
+        )
+    else:
+        indices, extra_rows, extra_cols = neighbours, None, None
+    n = indices.shape[0]
+    tiny = jnp.finfo(position.dtype).tiny ** 0.5
+    tree_map = jax.tree_util.tree_map
+
+    def pair_terms(a, x_a, row):
+        """Masked pair terms of particle a with the ids in ``row`` (K,)."""
+        valid = row < n  # padded slots are masked below
+        b = tree_map(lambda f: jnp.moveaxis(_gather(f, row), 0, -1), particles)
+        dx = box.minimum_image(x_a[None, :] - _gather(position, row)).T
+        r2 = jnp.where(valid, jnp.sum(dx * dx, axis=0), 1.0)
+        r = jnp.sqrt(jnp.maximum(r2, tiny))
+        terms = pair_term(a, b, Pair(dx, r))
+        return tree_map(lambda t: jnp.where(valid, t, 0.0), terms)
+
+    def reduce(terms, op):
+        if with_max:
+            sums, maxima = terms
+            return tree_map(op[0], sums), tree_map(op[1], maxima)
+        return tree_map(op[0], terms)
+
+    def one_particle(args):
+        a, x_a, row = args
+        return reduce(
+            pair_terms(a, x_a, row),
+            (lambda t: jnp.sum(t, axis=-1), lambda t: jnp.max(t, axis=-1)),
+        )
+
+    size = min(batch_size, n)
+    total = lax.map(one_particle, (particles, position, indices), batch_size=size)
+    if extra_rows is None or extra_rows.shape[0] == 0:
+        return total
+
+    # Pairs beyond the padded rows: each is a row of length one, reduced onto its
+    # particle with segment sums (rows padded with id n are dropped; their padded
+    # columns make the terms zero anyway).
+    def one_pair(args):
+        a, x_a, col = args
+        return pair_terms(a, x_a, col[None])
+
+    a_fields = tree_map(lambda f: _gather(f, extra_rows), particles)
+    extra = lax.map(
+        one_pair,
+        (a_fields, _gather(position, extra_rows), extra_cols),
+        batch_size=min(batch_size, extra_rows.shape[0]),
+    )
+
+    def seg_sum(t):
+        return jax.ops.segment_sum(t[..., 0], extra_rows, num_segments=n)
+
+    def seg_max(t):
+        return jnp.maximum(0.0, jax.ops.segment_max(t[..., 0], extra_rows, num_segments=n))
+
+    spilled = reduce(extra, (seg_sum, seg_max))
+    if with_max:
+        return (
+            tree_map(jnp.add, total[0], spilled[0]),
+            tree_map(jnp.maximum, total[1], spilled[1]),
+        )
+    return tree_map(jnp.add, total, spilled)
+
+
+class Density(NamedTuple):
+    """Result of the density / smoothing-length solve."""
+
+    density: jax.Array  # (N,) rho_a = sum_b m_b W(r_ab, h_a), self included
+    smoothing_length: jax.Array  # (N,) h_a
+    omega: jax.Array  # (N,) Omega_a = 1 + h_a/(3 rho_a) d rho_a / d h_a (1 / f_a)
+    residual: jax.Array  # (N,) |rho_sum - rho(h)| / rho(h) at the returned h
+
+
+def _density_sums(kernel: Kernel, mass, h, indices, box, position, batch_size):
+    def term(a, b, pair):
+        return (
+            b["m"] * kernel.value(pair.r, a["h"]),
+            b["m"] * kernel.h_derivative(pair.r, a["h"]),
+        )
+
+    fields = {"m": mass, "h": h}
+    rho, drho_dh = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    zero = jnp.zeros_like(h)
+    rho = rho + mass * kernel.value(zero, h)
+    drho_dh = drho_dh + mass * kernel.h_derivative(zero, h)
+    return rho, drho_dh
+
+
+def solve_density(
+    kernel: Kernel,
+    mass,
+    smoothing_length_guess,
+    indices,
+    box: Box,
+    position,
+    *,
+    h_fact: float,
+    iterations: int = 2,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+    reevaluate: bool = True,
+) -> Density:
+    """Solve rho_a = sum_b m_b W(r_ab, h_a) together with h_a = h_fact (m_a/rho_a)^(1/3).
+
+    Newton–Raphson on f(h) = rho_sum(h) - m (h_fact/h)^3 (Price 2012, Sect. 2.6), a fixed
+    number of ``iterations`` under jit, each step limited to a factor 1.2 either way (the
+    neighbour-list check afterwards catches any h beyond what the list covers). With
+    ``reevaluate`` the density and Omega are then evaluated at the final h (one more
+    loop), so they are exactly consistent with it; without, the last Newton step's
+    density is carried to the new h by its first-order Taylor term,
+    rho(h') = rho(h) + (d rho / dh)(h' - h), and Omega uses d rho / dh at h: one loop per
+    iteration, the constraint met to O((h' - h)^2) (small when h starts from the
+    previous step's value). ``residual`` measures how far (rho, h) is from the
+    constraint.
+    """
+    h = smoothing_length_guess
+    rho = drho_dh = None
+    for _ in range(iterations):
+        rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
+        rho_h = mass * (h_fact / h) ** 3
+        f = rho - rho_h
+        df = drho_dh + 3.0 * rho_h / h
+        h_new = jnp.clip(h - f / jnp.where(df > 0, df, jnp.inf), h / 1.2, h * 1.2)
+        if not reevaluate:
+            rho = rho + drho_dh * (h_new - h)
+        h = h_new
+    if reevaluate or iterations == 0:
+        rho, drho_dh = _density_sums(kernel, mass, h, indices, box, position, batch_size)
+    omega = 1.0 + h / (3.0 * rho) * drho_dh
+    rho_h = mass * (h_fact / h) ** 3
+    return Density(rho, h, omega, jnp.abs(rho - rho_h) / rho_h)
+
+
+def _operator(kernel, quantity_term, fields, indices, box, position, batch_size):
+    """Shared form -(1/(Omega_a rho_a)) sum_b m_b T(q_ab, grad_a W_ab(h_a))."""
+
+    def term(a, b, pair):
+        grad_w = kernel.gradient(pair.dx, pair.r, a["h"])
+        q_ab = a["q"][..., None] - b["q"]
+        return b["m"] * quantity_term(q_ab, grad_w)
+
+    total = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    return -total / (fields["omega"] * fields["rho"])[:, None]
+
+
+def divergence(
+    kernel,
+    vector,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(div V)_a = -(1/(Omega_a rho_a)) sum_b m_b V_ab . grad_a W_ab(h_a) (Price 2012,
+    Eq. 79 with grad-h); the paper's Eq. 7 for div A is this operator. Shape (N,)."""
+    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def dot(q_ab, grad_w):
+        return jnp.sum(q_ab * grad_w, axis=0, keepdims=True)
+
+    return _operator(kernel, dot, fields, indices, box, position, batch_size)[:, 0]
+
+
+def curl(
+    kernel,
+    vector,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(curl V)_a = (1/(Omega_a rho_a)) sum_b m_b V_ab x grad_a W_ab(h_a) (Price 2012,
+    Eq. 80), written as -(1/(Omega rho)) sum m_b grad_a W_ab x V_ab; B = curl A of paper
+    Eq. 2 uses it. Shape (N, 3)."""
+    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def cross(q_ab, grad_w):
+        return jnp.cross(grad_w, q_ab, axis=0)
+
+    return _operator(kernel, cross, fields, indices, box, position, batch_size)
+
+
+def gradient(
+    kernel,
+    scalar,
+    mass,
+    h,
+    density,
+    omega,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """(grad phi)_a = -(1/(Omega_a rho_a)) sum_b m_b phi_ab grad_a W_ab(h_a), exact for
+    linear phi up to the kernel's discrete normalisation. Shape (N, 3)."""
+    fields = {"q": scalar, "m": mass, "h": h, "omega": omega, "rho": density}
+
+    def scale(q_ab, grad_w):
+        return q_ab * grad_w
+
+    return _operator(kernel, scale, fields, indices, box, position, batch_size)
+
+
+def laplacian(
+    kernel,
+    quantity,
+    mass,
+    h,
+    density,
+    indices,
+    box,
+    position,
+    batch_size=DEFAULT_BATCH_SIZE,
+):
+    """Brookshaw (1985) Laplacian, (lap q)_a = 2 sum_b (m_b/rho_b) q_ab (dW_ab/dr)/r_ab
+    with the symmetrised kernel W_ab = (W(h_a) + W(h_b))/2. ``quantity`` is (N,) or
+    (N, 3); returns the same shape."""
+    vector = quantity.ndim == 2
+    q = quantity if vector else quantity[:, None]
+    fields = {"q": q, "m": mass, "h": h, "rho": density}
+
+    def term(a, b, pair):
+        dw = 0.5 * (
+            kernel.radial_derivative(pair.r, a["h"])
+            + kernel.radial_derivative(pair.r, b["h"])
+        )
+        return (2.0 * b["m"] / b["rho"] * dw / pair.r) * (a["q"][:, None] - b["q"])
+
+    out = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    return out if vector else out[:, 0]
+
+
+def kernel_smooth(
+    kernel, quantity, h, indices, box, position, batch_size=DEFAULT_BATCH_SIZE
+):
+    """Kernel-weighted average, paper Eq. 10: Q_a = sum_b Q_b W_ab / sum_b W_ab, the
+    particle's own term included, W at h_a, no volume weighting. Shape as ``quantity``."""
+    vector = quantity.ndim == 2
+    q = quantity if vector else quantity[:, None]
+    fields = {"q": q, "h": h}
+
+    def term(a, b, pair):
+        w = kernel.value(pair.r, a["h"])
+        return w * b["q"], w
+
+    weighted, norm = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
+    w_self = kernel.value(jnp.zeros_like(h), h)
+    out = (weighted + w_self[:, None] * q) / (norm + w_self)[:, None]
+    return out if vector else out[:, 0]
