@@ -33,7 +33,7 @@ def get_problem(name: str) -> Problem:
         return PROBLEMS[name]
     except KeyError:
         raise InputError(
-            f"unknown problem {name!r}; valid problems: {sorted(PROBLEMS)}"
+            f"unknown problem {name!r}; valid problems: {', '.join(sorted(PROBLEMS))}"
         ) from None
 
 

@@ -28,7 +28,9 @@ from jaxspmhd.problems.base import (
 class SoundWaveOptions:
     """Options of the periodic linear sound wave."""
 
-    n: int = option(int, 16, "particles per unit length", low=4)
+    n: int = option(
+        int, 16, "particles per unit length (the box spans two kernel supports)", low=8
+    )
     amplitude: float = option(
         float, 1e-4, "velocity amplitude in sound speeds", low=0.0, high=1.0
     )
@@ -48,10 +50,6 @@ SHARED_DEFAULTS = {
 
 def build(options) -> Setup:
     n = int(options["n"])
-    if n < 8:
-        raise ValueError(
-            f"sound-wave: n must be >= 8 (box >= two kernel supports), got {n}"
-        )
     amp, gamma, p0 = (
         float(options["amplitude"]),
         float(options["gamma"]),
