@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -162,6 +163,9 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as err:
         print(f"jaxspmhd: simulation stopped: {err}", file=sys.stderr)
         return 3
+    except BrokenPipeError:  # output piped into a reader that closed early (| head)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as err:  # an output directory that cannot be written, a full disk
         print(f"jaxspmhd: error: {err}", file=sys.stderr)
         return 2

@@ -22,6 +22,7 @@ from jaxspmhd.problems.base import (
     make_config,
     make_setup,
     make_state,
+    periodic_resolution_option,
     t_end_option,
 )
 
@@ -30,9 +31,7 @@ from jaxspmhd.problems.base import (
 class AlfvenWaveOptions:
     """Options of the circularly polarised Alfven wave."""
 
-    n: int = option(
-        int, 16, "particles per unit length (the box spans two kernel supports)", low=8
-    )
+    n: int = periodic_resolution_option(16)
     amplitude: float = option(float, 0.1, "transverse field amplitude", low=0.0)
     pressure: float = option(float, 0.1, "background pressure", low=0.0, low_open=True)
     t_end: float = t_end_option(0.3)

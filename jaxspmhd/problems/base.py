@@ -61,6 +61,14 @@ COMMON_OPTIONS: dict[str, Option] = {
 }
 
 
+def periodic_resolution_option(default: int) -> Any:
+    """Particles per unit length of a periodic unit cube: at least 8, so the box spans
+    two kernel supports."""
+    return option(
+        int, default, "particles per unit length (the box spans two kernel supports)", low=8
+    )
+
+
 def t_end_option(default: float) -> Any:
     """The end time every problem declares (its own default)."""
     return option(float, default, "end time", low=0.0, low_open=True)

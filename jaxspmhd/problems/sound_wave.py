@@ -20,6 +20,7 @@ from jaxspmhd.problems.base import (
     make_config,
     make_setup,
     make_state,
+    periodic_resolution_option,
     t_end_option,
 )
 
@@ -28,9 +29,7 @@ from jaxspmhd.problems.base import (
 class SoundWaveOptions:
     """Options of the periodic linear sound wave."""
 
-    n: int = option(
-        int, 16, "particles per unit length (the box spans two kernel supports)", low=8
-    )
+    n: int = periodic_resolution_option(16)
     amplitude: float = option(
         float, 1e-4, "velocity amplitude in sound speeds", low=0.0, high=1.0
     )
