@@ -41,15 +41,11 @@ def cmd_list(args) -> int:
     return 0
 
 
-def _output_number(path: Path) -> int:
-    return int(path.stem.split("_")[-1])
-
-
 def _refuse_overwrite(run_dir: Path, after: int, overwrite: bool) -> None:
     """Refuse to write over snapshots numbered above ``after`` unless asked."""
     from jaxspmhd.run import io
 
-    taken = [p.name for p in io.list_snapshots(run_dir) if _output_number(p) > after]
+    taken = [p.name for p in io.list_snapshots(run_dir) if io.snapshot_number(p) > after]
     if taken and not overwrite:
         shown = ", ".join(taken[:3]) + (", ..." if len(taken) > 3 else "")
         raise InputError(

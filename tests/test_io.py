@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from jaxspmhd import Run, build_setup
-from jaxspmhd.cli import main
 from jaxspmhd.run import io
 from jaxspmhd.run.driver import _own
 
@@ -60,30 +59,6 @@ def test_snapshot_round_trips_every_field(wave_run, tmp_path):
         a, b = np.asarray(getattr(state, field)), np.asarray(getattr(again, field))
         assert a.dtype == b.dtype, field
         np.testing.assert_array_equal(a, b, err_msg=field)
-
-
-def test_restart_reproduces_uninterrupted_run(wave_run, tmp_path):
-    out = tmp_path / "restarted"
-    code = main(
-        [
-            "run",
-            "--restart",
-            str(wave_run / io.snapshot_name(1)),
-            "--out",
-            str(out),
-            "--quiet",
-            "--no-plot",
-        ]
-    )
-    assert code == 0
-    full, _ = io.read_snapshot(wave_run / io.snapshot_name(3))
-    again, _ = io.read_snapshot(out / io.snapshot_name(3))
-    assert int(full.step) == int(again.step)
-    assert float(full.time) == float(again.time)
-    for field in ("position", "velocity", "internal_energy", "density", "smoothing_length"):
-        a, b = np.asarray(getattr(full, field)), np.asarray(getattr(again, field))
-        scale = np.max(np.abs(a))
-        assert np.max(np.abs(a - b)) <= 1e-12 * scale, f"{field} differs after restart"
 
 
 def test_snapshot_written_atomically(tmp_path, monkeypatch):

@@ -17,7 +17,15 @@ def assert_same_state(path_a, path_b):
     assert int(a.step) == int(b.step) and float(a.time) == float(b.time)
     for field in ("position", "velocity", "internal_energy", "density", "smoothing_length"):
         x, y = np.asarray(getattr(a, field)), np.asarray(getattr(b, field))
-        assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(x)), f"{field} differs"
+        scale = np.max(np.abs(x))
+        assert np.max(np.abs(x - y)) <= 1e-12 * scale, f"{field} differs after restart"
+
+
+def test_restart_reproduces_uninterrupted_run(wave_run, tmp_path):
+    out = tmp_path / "restarted"
+    snapshot = str(wave_run / io.snapshot_name(1))
+    assert main(["run", "--restart", snapshot, "--out", str(out), *QUIET]) == 0
+    assert_same_state(wave_run / io.snapshot_name(3), out / io.snapshot_name(3))
 
 
 def test_restart_from_renamed_copy_elsewhere(wave_run, tmp_path):

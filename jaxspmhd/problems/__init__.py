@@ -10,7 +10,7 @@ import numpy as np
 
 from jaxspmhd._runtime.precision import require
 from jaxspmhd.core.options import Option, options_of, parse_options, with_defaults
-from jaxspmhd.core.parameters import PARAMETER_OPTIONS, check_params
+from jaxspmhd.core.parameters import PARAMETER_OPTIONS
 from jaxspmhd.core.validation import InputError, check_state
 from jaxspmhd.problems import alfven_wave, brio_wu, orszag_tang, sod, sound_wave
 from jaxspmhd.problems.base import COMMON_OPTIONS, Problem, Setup
@@ -47,20 +47,20 @@ def problem_options(problem: Problem | str, scheme: str | None = None) -> dict[s
     name, with the problem's defaults: its own options, the shared ones, the scheme's
     and the physical parameters."""
     problem = get_problem(problem) if isinstance(problem, str) else problem
-    shared = {**COMMON_OPTIONS, **PARAMETER_OPTIONS}
-    own = options_of(problem.options)
-    defaults = {k: v for k, v in problem.defaults.items() if k in shared}
-    shared = with_defaults(shared, defaults)
-    name = scheme or shared["scheme"].default
-    scheme_options = SCHEMES[name].OPTIONS if name in SCHEMES else {}
-    common = {k: v for k, v in shared.items() if k in COMMON_OPTIONS}
-    params = {k: v for k, v in shared.items() if k in PARAMETER_OPTIONS}
-    return {**own, **common, **scheme_options, **params}
+    name = scheme or problem.defaults.get("scheme", COMMON_OPTIONS["scheme"].default)
+    specs = {
+        **options_of(problem.options),
+        **COMMON_OPTIONS,
+        **(SCHEMES[name].OPTIONS if name in SCHEMES else {}),
+        **PARAMETER_OPTIONS,
+    }
+    return with_defaults(specs, {k: v for k, v in problem.defaults.items() if k in specs})
 
 
 def _scheme_of(problem: Problem, overrides: dict[str, Any]) -> str:
-    spec = problem_options(problem)["scheme"]
-    return spec.parse("scheme", overrides.get("scheme", spec.default))
+    spec = COMMON_OPTIONS["scheme"]
+    default = problem.defaults.get("scheme", spec.default)
+    return spec.parse("scheme", overrides.get("scheme", default))
 
 
 def build_setup(name: str, **overrides: Any) -> Setup:
@@ -83,8 +83,6 @@ def build_setup(name: str, **overrides: Any) -> Setup:
                 f"{scheme_name}"
             )
     values = parse_options(specs, overrides, f"problem {name!r} (scheme {scheme_name})")
-    own = {k: values[k] for k in options_of(problem.options)}
-    problem.options(**own)  # the problem's typed options
     require(values["dtype"])
     try:
         setup = problem.build(values)
@@ -99,7 +97,6 @@ def build_setup(name: str, **overrides: Any) -> Setup:
             values, eta=values["eta"], linear_gradient=setup.linear_gradient
         ),
     )
-    check_params(setup.params)
     check_state(setup.state, setup.config)
     return setup
 

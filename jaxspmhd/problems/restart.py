@@ -4,8 +4,6 @@ problem, scheme and every option in ``/Parameters``, time, step and next dt in
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,7 +12,7 @@ from jaxspmhd.core.errors import InputError
 from jaxspmhd.core.state import State
 from jaxspmhd.core.validation import check_state
 from jaxspmhd.problems import PROBLEMS, build_setup, problem_options
-from jaxspmhd.run.io import read_snapshot, text_attribute
+from jaxspmhd.run.io import read_snapshot, snapshot_number, text_attribute
 from jaxspmhd.run.setup import Setup
 
 
@@ -23,8 +21,8 @@ def snapshot_index(path, header: dict[str, Any]) -> int:
     ``snapshot_NNNN.hdf5`` name, else 0."""
     if "OutputIndex" in header:
         return int(np.ravel(header["OutputIndex"])[0])
-    match = re.fullmatch(r"snapshot_(\d+)\.hdf5", Path(path).name)
-    return int(match.group(1)) if match else 0
+    number = snapshot_number(path)
+    return 0 if number is None else number
 
 
 def setup_from_snapshot(path, **overrides: Any) -> tuple[Setup, State, int]:

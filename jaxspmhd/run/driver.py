@@ -139,15 +139,18 @@ class Run:
         state: State,
         t_stop: float,
         step_stop: int,
+        nbr: NeighbourList | None = None,
         after_chunk: Callable[[State, int], None] | None = None,
-    ) -> State:
+    ) -> tuple[State, NeighbourList]:
         """Chunks of steps from ``state`` (owned, donated) until ``t_stop`` or step
-        ``step_stop``: a chunk that stops at a step the list does not cover gets a new
-        list (and a wider skin when not even its first step fitted), a non-finite value
-        stops the run. ``after_chunk(state, steps taken)`` follows every chunk."""
+        ``step_stop``, on ``nbr`` (built here when None): a chunk that stops at a step
+        the list does not cover gets a new list (and a wider skin when not even its first
+        step fitted), a non-finite value stops the run. ``after_chunk(state, steps
+        taken)`` follows every chunk. Returns the state and the list in use."""
         target = jnp.asarray(t_stop, dtype=state.time.dtype)
         stop = jnp.asarray(min(step_stop, np.iinfo(np.int32).max), dtype=jnp.int32)
-        nbr = self.nbrs.build(state, target)
+        if nbr is None:
+            nbr = self.nbrs.build(state, target)
         while True:
             before = int(state.step)
             # state is donated: only the returned one is valid after the call.
@@ -157,7 +160,7 @@ class Run:
             if after_chunk is not None:
                 after_chunk(state, taken)
             if status == REACHED_T_STOP:
-                return state
+                return state, nbr
             if status == NOT_FINITE:
                 self._fail(state, nbr)
             if status == LIST_INVALID:
@@ -199,11 +202,14 @@ class Run:
                 _update_bar(bar, current, rate)
             clock["since"] = wallclock.perf_counter()
 
+        nbr = None  # built at the first step's drifted positions, then kept while valid
         try:
             for t_out in pending:
                 self._index += 1
                 clock["since"] = wallclock.perf_counter()
-                state = self._advance_to(state, t_out, np.iinfo(np.int32).max, after_chunk)
+                state, nbr = self._advance_to(
+                    state, t_out, np.iinfo(np.int32).max, nbr, after_chunk
+                )
                 self.writer.snapshot(state, self._index)
         finally:
             if bar is not None:
@@ -230,7 +236,7 @@ class Run:
         if n_steps <= 0:
             return state
         state = _own(state)
-        return self._advance_to(state, np.inf, int(state.step) + n_steps)
+        return self._advance_to(state, np.inf, int(state.step) + n_steps)[0]
 
     def _fail(self, state: State, nbr: NeighbourList):
         """Locate the first non-finite value of the rejected step and stop."""

@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -357,6 +358,12 @@ def write_json(path, payload: dict[str, Any]) -> None:
 
 def snapshot_name(index: int) -> str:
     return f"snapshot_{index:04d}.hdf5"
+
+
+def snapshot_number(path) -> int | None:
+    """The NNNN of a ``snapshot_NNNN.hdf5`` name, None for any other name."""
+    match = re.fullmatch(r"snapshot_(\d+)\.hdf5", Path(path).name)
+    return int(match.group(1)) if match else None
 
 
 def list_snapshots(run_dir) -> list[Path]:

@@ -68,16 +68,19 @@ class RunWriter:
         self.chunk_steps = chunk_steps
         self._diagnostics: io.DiagnosticsFile | None = None
 
-    def parameters(self) -> dict[str, Any]:
-        """Every option and physical parameter, the problem and the scheme: the
-        ``/Parameters`` of each snapshot, from which a restart rebuilds the set-up."""
-        params = {
+    def physical_parameters(self) -> dict[str, Any]:
+        """The fields of the run's Params."""
+        return {
             f.name: _plain(getattr(self.setup.params, f.name))
             for f in dataclasses.fields(self.setup.params)
         }
+
+    def parameters(self) -> dict[str, Any]:
+        """Every option and physical parameter, the problem and the scheme: the
+        ``/Parameters`` of each snapshot, from which a restart rebuilds the set-up."""
         return {
             **self.setup.options,
-            **params,
+            **self.physical_parameters(),
             "problem": self.setup.problem,
             "scheme": self.scheme.name,
         }
@@ -140,7 +143,7 @@ class RunWriter:
             },
             "status": status,
             "options": {k: _plain(v) for k, v in setup.options.items()},
-            "parameters": self.parameters(),
+            "parameters": self.physical_parameters(),
             "config": {**config_record(setup.config), "chunk_steps": self.chunk_steps},
             "output_times": [float(t) for t in setup.output_times],
             "n_particles": setup.state.n_particles,

@@ -67,8 +67,9 @@ class VectorPotential:
     }
 
     def __post_init__(self):
-        check_flags(self, ("galilean", "smooth", "resistivity", "resistivity_switch"))
-        check_flags(self, ("diffusion",))
+        check_flags(
+            self, ("galilean", "smooth", "resistivity", "resistivity_switch", "diffusion")
+        )
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
