@@ -7,6 +7,8 @@ Everything a user calls is reached from here (``import jaxspmhd as jsm``):
   :class:`InputError`;
 - the step: :func:`make_step`, :func:`make_solver`, :func:`advance`, :class:`Status`,
   :func:`check_status`, :class:`State`, :class:`Params`, :class:`Config`, :class:`Box`;
+- a whole run as one JAX function: :func:`simulate` (jit, vmap, grad, jvp),
+  :class:`Capacities`, :class:`Simulation`, :class:`RunFlags`, :func:`redo_until_fits`;
 - schemes and kernels: :class:`VectorPotential`, :class:`DirectInduction`,
   :class:`Hydro`, :func:`get_scheme`, :class:`CubicSpline`, :class:`QuinticSpline`,
   :class:`WendlandC4`, :func:`get_kernel`;
@@ -33,6 +35,9 @@ from jaxspmhd.core.kernels import (  # noqa: E402
 )
 from jaxspmhd.core.state import Config, Params, State  # noqa: E402
 from jaxspmhd.integration import (  # noqa: E402
+    Capacities,
+    RunFlags,
+    Simulation,
     Solver,
     Status,
     StepResult,
@@ -40,6 +45,8 @@ from jaxspmhd.integration import (  # noqa: E402
     check_status,
     make_solver,
     make_step,
+    redo_until_fits,
+    simulate,
 )
 from jaxspmhd.neighbours import NeighbourList, build_neighbour_list  # noqa: E402
 from jaxspmhd.problems import build_setup, list_problems  # noqa: E402
@@ -63,6 +70,7 @@ from jaxspmhd.schemes import (  # noqa: E402
 
 __all__ = [
     "Box",
+    "Capacities",
     "Config",
     "CubicSpline",
     "DirectInduction",
@@ -75,8 +83,10 @@ __all__ = [
     "QuinticSpline",
     "Run",
     "RunData",
+    "RunFlags",
     "RunResult",
     "Setup",
+    "Simulation",
     "SimulationError",
     "Solver",
     "State",
@@ -96,6 +106,8 @@ __all__ = [
     "make_step",
     "read_run",
     "read_snapshot",
+    "redo_until_fits",
     "run",
+    "simulate",
     "write_snapshot",
 ]

@@ -43,6 +43,7 @@ PARAMETER_OPTIONS: dict[str, Option] = dict(
             high=1.0,
         ),
         _p("alpha_b", "artificial resistivity coefficient", low=0.0),
+        _p("flow_speed", "amplitude U0 of a prescribed flow (kinematic problems)", low=0.0),
     ]
 )
 

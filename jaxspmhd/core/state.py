@@ -75,7 +75,9 @@ class Params:
     fast speed) and of the damping rate c_h / h in the gauge / cleaning equations;
     divb_correction, the weight of the -B div B force term (paper Eq. 9); alpha_b, the
     artificial resistivity coefficient (its maximum with the switch; used only by a
-    scheme with ``resistivity`` on).
+    scheme with ``resistivity`` on). flow_speed: the amplitude U0 of a prescribed flow
+    (kinematic problems, ``Config.prescribed_velocity``), a parameter so runs can be
+    differentiated and batched in it.
     """
 
     gamma: jax.Array = 5.0 / 3.0
@@ -92,6 +94,7 @@ class Params:
     cleaning_damping: jax.Array = 1.0
     divb_correction: jax.Array = 1.0
     alpha_b: jax.Array = 1.0
+    flow_speed: jax.Array = 1.0
 
     def replace(self, **changes) -> Params:
         return dataclasses.replace(self, **changes)

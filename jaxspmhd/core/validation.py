@@ -97,7 +97,7 @@ def check_state(state: State, config: Config, *, all_fields: bool = False) -> No
 
 def check_scheme(scheme, params: Params) -> None:
     """Raise InputError when the parameters ask for a term the scheme leaves out: a
-    vector potential built without diffusion (``diffusion=False``) and eta != 0."""
+    magnetic scheme built without diffusion (``diffusion=False``) and eta != 0."""
     if getattr(scheme, "diffusion", True):
         return
     eta = np.asarray(params.eta)

@@ -1,7 +1,9 @@
 """Time integration, kept apart from the physics as diffrax keeps solvers apart from
 terms: :mod:`~jaxspmhd.integration.rates` (one evaluation of every rate and the timestep
 it allows), :mod:`~jaxspmhd.integration.kdk` (the kick-drift-kick step factory) and
-:mod:`~jaxspmhd.integration.loops` (loops over steps and their status)."""
+:mod:`~jaxspmhd.integration.loops` (loops over steps and their status) and
+:mod:`~jaxspmhd.integration.simulate` (a whole run as one pure function, neighbour
+updates included)."""
 
 from jaxspmhd.integration.kdk import (
     Solver,
@@ -28,8 +30,26 @@ from jaxspmhd.integration.rates import (
     timestep,
     viscosity_alpha,
 )
+from jaxspmhd.integration.simulate import (
+    Capacities,
+    RunFlags,
+    Simulation,
+    diagnostics,
+    fits,
+    grown,
+    redo_until_fits,
+    simulate,
+)
 
 __all__ = [
+    "Capacities",
+    "RunFlags",
+    "Simulation",
+    "diagnostics",
+    "fits",
+    "grown",
+    "redo_until_fits",
+    "simulate",
     "LIST_INVALID",
     "NOT_FINITE",
     "REACHED_T_STOP",

@@ -71,11 +71,11 @@ def compute_rates(
     d alpha/dt and the induction rates."""
     dens = density_of(config, state, nbr)
     field = scheme.field(config, params, state, dens, nbr)
-    magnetic_field = field.force_field if scheme.magnetic and config.lorentz_force else None
+    magnetic_field = field.force_field if scheme.magnetic else None
     # The fast speed (sound speed without the Lorentz force) sets c_h; computed here as
     # in hydro_rates (XLA merges the two) so the induction fields exist before the loop.
     fast = eos.sound_speed(config, params, dens.density, state.internal_energy)
-    if magnetic_field is not None:
+    if magnetic_field is not None and config.lorentz_force:
         fast = mhd.fast_speed(fast, magnetic_field, dens.density)
     kernel = config.kernel
     hydro = hydro_rates(
@@ -91,8 +91,11 @@ def compute_rates(
         viscosity_alpha(config, params, state),
         nbr,
         magnetic_field=magnetic_field,
-        extra_fields=scheme.induction_fields(config, params, state, dens, field, fast),
-        extra_term=lambda a, b, pair, geom: scheme.induction_term(kernel, a, b, pair, geom),
+        lorentz_force=config.lorentz_force,
+        scheme_fields=scheme.induction_fields(config, params, state, dens, field, fast),
+        induction_term=lambda a, b, pair, geom: scheme.induction_term(
+            kernel, a, b, pair, geom
+        ),
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)

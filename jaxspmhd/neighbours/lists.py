@@ -232,6 +232,23 @@ def build_neighbour_list(
     return NeighbourList(*fields)
 
 
+def padded_list(indices, position, smoothing_length, support: float, skin: float, required):
+    """A :class:`NeighbourList` of padded rows only (no overflow pairs), as the traced
+    builds make it: reference fields from ``position`` and ``smoothing_length``,
+    ``required`` the longest row the search found."""
+    empty = jnp.zeros((0,), jnp.int32)
+    return NeighbourList(
+        indices=indices,
+        extra_rows=empty,
+        extra_cols=empty,
+        reference_position=position,
+        reference_smoothing_length=smoothing_length,
+        skin_length=support * skin * smoothing_length,
+        required_capacity=required,
+        extra_pairs=jnp.asarray(0, jnp.int32),
+    )
+
+
 def _aligned_copy(values: np.ndarray, dtype) -> np.ndarray:
     """``values`` cast to ``dtype`` in a fresh host array that ``jax.device_put`` can
     take without a copy."""

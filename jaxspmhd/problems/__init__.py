@@ -12,7 +12,14 @@ from jaxspmhd._runtime.precision import require
 from jaxspmhd.core.options import Option, options_of, parse_options, with_defaults
 from jaxspmhd.core.parameters import PARAMETER_OPTIONS
 from jaxspmhd.core.validation import InputError, check_state
-from jaxspmhd.problems import alfven_wave, brio_wu, orszag_tang, sod, sound_wave
+from jaxspmhd.problems import (
+    alfven_wave,
+    brio_wu,
+    orszag_tang,
+    roberts_flow,
+    sod,
+    sound_wave,
+)
 from jaxspmhd.problems.base import COMMON_OPTIONS, Problem, Setup
 from jaxspmhd.schemes import SCHEMES
 
@@ -24,6 +31,7 @@ PROBLEMS: dict[str, Problem] = {
         brio_wu.PROBLEM,
         alfven_wave.PROBLEM,
         orszag_tang.PROBLEM,
+        roberts_flow.PROBLEM,
     )
 }
 

@@ -79,8 +79,18 @@ class InductionRates(NamedTuple):
     divergence: jax.Array  # (N,) div B of the raw field
 
 
-def _geometry_fields(state, dens):
-    return {"m": state.mass, "inv_h": 1.0 / dens.smoothing_length}
+class FieldParticle(NamedTuple):
+    """Per-particle fields of the loops that differentiate or smooth a vector field
+    (the vector potential's curl, :func:`field_loop`)."""
+
+    mass: jax.Array  # (N,)
+    inverse_smoothing_length: jax.Array  # (N,) 1 / h
+    field: jax.Array  # (N, 3) A or B
+
+
+def field_particles(state, dens, field) -> FieldParticle:
+    """The :class:`FieldParticle` fields of ``field`` at the density loop's h."""
+    return FieldParticle(state.mass, 1.0 / dens.smoothing_length, field)
 
 
 def _has_linear_part(gradient) -> bool:
@@ -105,22 +115,26 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     the Frobenius norm (Tricco & Price 2013, Eq. 42); otherwise alpha_B = alpha_b.
     Returns (smoothed or unchanged B, div B, alpha_B)."""
     kernel = config.kernel
-    fields = {**_geometry_fields(state, dens), "B": b}
 
     def term(a, b_, pair):
-        grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
-        b_ab = a["B"][:, None] - b_["B"]
+        grad = kernel.gradient_inv(pair.dx, pair.r, a.inverse_smoothing_length)
+        b_ab = a.field[:, None] - b_.field
         if switch:
-            deriv = b_["m"] * b_ab[:, None, :] * grad[None, :, :]
+            deriv = b_.mass * b_ab[:, None, :] * grad[None, :, :]
         else:
-            deriv = b_["m"] * jnp.sum(b_ab * grad, axis=0)
+            deriv = b_.mass * jnp.sum(b_ab * grad, axis=0)
         if not smooth:
             return deriv, None
-        w = kernel.value_inv(pair.r, a["inv_h"])
-        return deriv, (w * b_["B"], w)
+        w = kernel.value_inv(pair.r, a.inverse_smoothing_length)
+        return deriv, (w * b_.field, w)
 
     deriv, average = pair_sum(
-        term, fields, nbr, config.box, state.position, batch_size=config.batch_size
+        term,
+        field_particles(state, dens, b),
+        nbr,
+        config.box,
+        state.position,
+        batch_size=config.batch_size,
     )
     norm = dens.omega * dens.density
     force_field = b
@@ -140,28 +154,25 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
 
 
-def resistive_pair(a, b, geom, quantity):
+def resistive_pair(a, b, geom, q_ab):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
     c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
     + F_ab(h_b)/(Omega_b rho_b^2)], F = dW/dr <= 0, alpha_ab the pair mean of alpha_B
     and v_sig,B = |v_ab x r_ab_hat| (so the resistivity is second order in smooth
     flows). For Q = B the magnetic energy lost equals the heat gained pair by pair.
+
+    ``a`` and ``b`` are the force loop's :class:`~jaxspmhd.sph.hydro.ForceParticle`
+    values (B is their ``magnetic_field``, alpha_B their scheme's
+    ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b.
     Returns (sum terms for Q without rho_a, heating)."""
     v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
-    alpha = 0.5 * (a["alpha_b"] + b["alpha_b"])
-    f_a = geom.dw_a * a["f"]  # f = 1 / (Omega rho^2), from the hydro loop's fields
-    f_b = geom.dw_b * b["f"]
-    coeff = 0.5 * b["m"] * alpha * v_sig * (f_a + f_b)
-    b_ab = a["Bres"][:, None] - b["Bres"]
-    q_ab = a[quantity][:, None] - b[quantity]
+    alpha = 0.5 * (a.scheme.resistivity_alpha + b.scheme.resistivity_alpha)
+    f_a = geom.dw_a * a.inverse_omega_density2
+    f_b = geom.dw_b * b.inverse_omega_density2
+    coeff = 0.5 * b.mass * alpha * v_sig * (f_a + f_b)
+    b_ab = a.magnetic_field[:, None] - b.magnetic_field
     return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0)
-
-
-def _resistive_fields(scheme, field):
-    if not scheme.resistivity:
-        return {}
-    return {"Bres": field.force_field, "alpha_b": field.resistivity_alpha}
 
 
 @runtime_checkable
@@ -178,7 +189,10 @@ class MagneticScheme(Protocol):
     - ``field(config, params, state, dens, nbr) -> MagneticField``: the B of the force
       (the vector potential's curl and smoothing loops).
     - ``induction_fields(...)`` and ``induction_term(kernel, a, b, pair, geom)``: the
-      per-particle fields and the pair terms summed inside the hydro force loop.
+      scheme's per-particle fields (a NamedTuple, or None) and the pair terms summed
+      inside the hydro force loop; ``a`` and ``b`` are
+      :class:`~jaxspmhd.sph.hydro.ForceParticle` values (velocity, mass, density,
+      the B of the force, ...) whose ``scheme`` field holds the scheme's own.
     - ``induction_rates(...) -> InductionRates``: those sums turned into the rate of the
       evolved variable, the cleaning rate, the resistive heating and div B.
     - ``cleaning_energy(state)``: the energy held by the cleaning scalar.
@@ -195,7 +209,7 @@ class MagneticScheme(Protocol):
 
     def field(self, config, params, state, dens, nbr) -> MagneticField: ...
 
-    def induction_fields(self, config, params, state, dens, field, fast) -> dict: ...
+    def induction_fields(self, config, params, state, dens, field, fast): ...
 
     def induction_term(self, kernel, a, b, pair, geom): ...
 

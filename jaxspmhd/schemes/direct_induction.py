@@ -4,23 +4,31 @@ hyperbolic-parabolic cleaning (Tricco & Price 2012; Tricco, Price & Bate 2016)."
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from jaxspmhd.core.options import Option
 from jaxspmhd.schemes.base import (
     RESISTIVITY_OPTIONS,
+    SWITCH,
     InductionRates,
     MagneticField,
-    _resistive_fields,
     check_flags,
     field_loop,
     resistive_pair,
     switch_value,
 )
-from jaxspmhd.sph.operators import merge_fields
+
+
+class DirectInductionParticle(NamedTuple):
+    """Direct induction's per-particle fields in the force loop (B itself is the force
+    loop's ``magnetic_field``: this scheme's field of the force is the evolved B)."""
+
+    cleaning_factor: jax.Array  # (N,) psi / (Omega rho^2), psi = c_h w
+    resistivity_alpha: jax.Array | None = None  # (N,) alpha_B (artificial resistivity)
 
 
 @dataclass(frozen=True)
@@ -32,24 +40,38 @@ class DirectInduction:
     Eq. 13 with sigma = cleaning_damping), c_h = cleaning_speed x fast speed.
     grad psi uses the symmetric form conjugate to the difference div B (Tricco & Price
     2012, Eq. 34), so cleaning conserves energy with E_psi = sum m w^2 / (2 rho).
-    div B and the induction terms share the force loop."""
+    div B and the induction terms share the force loop.
+
+    Explicit diffusion eta lap B, with the Laplacian of the vector potential's Eq. 12
+    applied to B: (dB_a/dt)_diff = 2 eta_a rho_a sum_b m_b / rho_ab^2 B_ab (dW/dr)/r,
+    rho_ab the pair mean (``diffusion``: summed in the force loop; auto: when eta != 0).
+    The same operator as the vector potential's, so the two schemes diffuse alike: a
+    sine field decays at eta k^2 in both."""
 
     name: str = "direct-induction"
     resistivity: bool = True
     resistivity_switch: bool = False
+    diffusion: bool = True
     magnetic = True
-    OPTIONS: ClassVar[dict[str, Option]] = RESISTIVITY_OPTIONS
+    OPTIONS: ClassVar[dict[str, Option]] = {
+        "diffusion": Option(
+            str, "auto", "sum eta lap B (Eq. 12 on B); auto: when eta != 0", choices=SWITCH
+        ),
+        **RESISTIVITY_OPTIONS,
+    }
 
     def __post_init__(self):
-        check_flags(self, ("resistivity", "resistivity_switch"))
+        check_flags(self, ("resistivity", "resistivity_switch", "diffusion"))
 
     @classmethod
     def from_options(cls, values, *, eta=0.0, linear_gradient=None) -> DirectInduction:
-        """The scheme from its parsed ``OPTIONS`` (``eta`` and the linear part of A do
-        not change it: B is evolved directly)."""
+        """The scheme from its parsed ``OPTIONS``; ``diffusion=auto`` sums eta lap B
+        only when some ``eta`` is non-zero (the linear part of A does not change the
+        scheme: B is evolved directly)."""
         return cls(
             resistivity=switch_value(values["resistivity"], True),
             resistivity_switch=bool(values["resistivity_switch"]),
+            diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
         )
 
     def initial_magnetic(self, position, vector_potential, magnetic_field):
@@ -75,26 +97,36 @@ class DirectInduction:
     def induction_fields(self, config, params, state, dens, field, fast):
         psi = params.cleaning_speed * fast * state.cleaning
         psi_f = psi / (dens.omega * dens.density**2)
-        own = {"B": state.magnetic, "psi_f": psi_f}
-        return merge_fields(own, _resistive_fields(self, field))
+        return DirectInductionParticle(
+            cleaning_factor=psi_f,
+            resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
+        )
 
     def induction_term(self, kernel, a, b, pair, geom):
         grad_a = geom.dw_a * geom.r_hat
         grad_b = geom.dw_b * geom.r_hat
-        b_a = a["B"][:, None]
-        b_ab = b_a - b["B"]
+        b_a = a.magnetic_field[:, None]
+        b_ab = b_a - b.magnetic_field
         b_dot = jnp.sum(b_a * grad_a, axis=0)
         v_dot = jnp.sum(geom.v_ab * grad_a, axis=0)
-        induction = b["m"] * (geom.v_ab * b_dot - b_a * v_dot)
-        psi_grad = b["m"] * (a["psi_f"] * grad_a + b["psi_f"] * grad_b)
-        div = b["m"] * jnp.sum(b_ab * grad_a, axis=0)
-        resistive = resistive_pair(a, b, geom, "B") if self.resistivity else None
-        return induction, psi_grad, div, resistive
+        induction = b.mass * (geom.v_ab * b_dot - b_a * v_dot)
+        psi_f_a, psi_f_b = a.scheme.cleaning_factor, b.scheme.cleaning_factor
+        psi_grad = b.mass * (psi_f_a * grad_a + psi_f_b * grad_b)
+        div = b.mass * jnp.sum(b_ab * grad_a, axis=0)
+        lap = None
+        if self.diffusion:
+            rho_ab = 0.5 * (a.density + b.density)
+            lap = (b.mass / rho_ab**2 * geom.dw_a * geom.inv_r) * b_ab
+        resistive = resistive_pair(a, b, geom, b_ab) if self.resistivity else None
+        return induction, psi_grad, div, lap, resistive
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
-        induction, psi_grad, div, resistive = sums
+        induction, psi_grad, div, lap, resistive = sums
         norm = dens.omega * dens.density
         db = -induction / norm[:, None] - dens.density[:, None] * psi_grad
+        if lap is not None:
+            eta = jnp.broadcast_to(params.eta, dens.density.shape)
+            db = db + (2.0 * eta * dens.density)[:, None] * lap
         heating = jnp.zeros_like(state.cleaning)
         if resistive is not None:
             db = db + dens.density[:, None] * resistive[0]

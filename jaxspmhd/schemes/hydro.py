@@ -34,7 +34,7 @@ class Hydro:
         return MagneticField(zeros, zeros, scalar, scalar)
 
     def induction_fields(self, config, params, state, dens, field, fast):
-        return {}
+        return None
 
     def induction_term(self, kernel, a, b, pair, geom):
         return None

@@ -4,8 +4,9 @@ B = curl A smoothed with Eq. 10 before the force, diffusion Eq. 11-12."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -16,15 +17,23 @@ from jaxspmhd.schemes.base import (
     SWITCH,
     InductionRates,
     MagneticField,
-    _geometry_fields,
     _has_linear_part,
-    _resistive_fields,
     check_flags,
     field_loop,
+    field_particles,
     resistive_pair,
     switch_value,
 )
-from jaxspmhd.sph.operators import merge_fields, pair_sum
+from jaxspmhd.sph.operators import pair_sum
+
+
+class VectorPotentialParticle(NamedTuple):
+    """The vector potential's per-particle fields in the force loop."""
+
+    vector_potential: jax.Array  # (N, 3) A_periodic = A - G x
+    gauge_scalar: jax.Array  # (N,) phi
+    total_vector_potential: jax.Array | None = None  # (N, 3) A with G x_a (galilean)
+    resistivity_alpha: jax.Array | None = None  # (N,) alpha_B (artificial resistivity)
 
 
 @dataclass(frozen=True)
@@ -100,9 +109,10 @@ class VectorPotential:
         total = np.asarray(vector_potential(x))
         return total - x @ np.asarray(self.linear_gradient).T, np.zeros(len(x))
 
-    def _difference(self, a, b, dx, gradient):
-        """A_a - A_b (3, K) including the linear part G dx_ab (skipped when G = 0)."""
-        a_ab = a["A"][:, None] - b["A"]
+    def _difference(self, a_a, a_b, dx, gradient):
+        """A_a - A_b (3, K) from the periodic parts ``a_a`` (3,) and ``a_b`` (3, K),
+        including the linear part G dx_ab (skipped when G = 0)."""
+        a_ab = a_a[:, None] - a_b
         if _has_linear_part(self.linear_gradient):
             a_ab = a_ab + gradient @ dx
         return a_ab
@@ -110,12 +120,12 @@ class VectorPotential:
     def field(self, config, params, state, dens, nbr):
         kernel = config.kernel
         gradient = self._gradient(state.magnetic.dtype)
-        fields = {**_geometry_fields(state, dens), "A": state.magnetic}
+        fields = field_particles(state, dens, state.magnetic)
 
         def term(a, b, pair):
-            grad = kernel.gradient_inv(pair.dx, pair.r, a["inv_h"])
-            a_ab = self._difference(a, b, pair.dx, gradient)
-            return b["m"] * jnp.cross(grad, a_ab, axis=0)
+            grad = kernel.gradient_inv(pair.dx, pair.r, a.inverse_smoothing_length)
+            a_ab = self._difference(a.field, b.field, pair.dx, gradient)
+            return b.mass * jnp.cross(grad, a_ab, axis=0)
 
         raw = (
             -pair_sum(
@@ -140,32 +150,41 @@ class VectorPotential:
         return 0.0
 
     def induction_fields(self, config, params, state, dens, field, fast):
-        fields = {"A": state.magnetic, "phi": state.cleaning}
+        total = None
         if self.galilean:
             # -A_a . v_ab needs A itself, not a difference: the linear part G x_a enters
             # with the particle's (wrapped) position, a gauge choice that jumps by G L at
             # periodic faces (B is unaffected).
             gradient = self._gradient(state.magnetic.dtype)
-            fields["A_total"] = state.magnetic + state.position @ gradient.T
-        return merge_fields(fields, _resistive_fields(self, field))
+            total = state.magnetic + state.position @ gradient.T
+        return VectorPotentialParticle(
+            vector_potential=state.magnetic,
+            gauge_scalar=state.cleaning,
+            total_vector_potential=total,
+            resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
+        )
 
     def induction_term(self, kernel, a, b, pair, geom):
         gradient = self._gradient(pair.dx.dtype)
         grad = geom.dw_a * geom.r_hat
-        a_ab = self._difference(a, b, pair.dx, gradient)
-        phi_ab = a["phi"] - b["phi"]
+        own, other = a.scheme, b.scheme
+        a_ab = self._difference(
+            own.vector_potential, other.vector_potential, pair.dx, gradient
+        )
+        phi_ab = own.gauge_scalar - other.gauge_scalar
         if self.galilean:
-            advect = -jnp.sum(a["A_total"][:, None] * geom.v_ab, axis=0)
+            advect = -jnp.sum(own.total_vector_potential[:, None] * geom.v_ab, axis=0)
         else:
-            advect = jnp.sum(a["v"][:, None] * a_ab, axis=0)
-        rate = b["m"] * (advect - phi_ab) * grad
-        div = b["m"] * jnp.sum(a_ab * grad, axis=0)
+            advect = jnp.sum(a.velocity[:, None] * a_ab, axis=0)
+        rate = b.mass * (advect - phi_ab) * grad
+        div = b.mass * jnp.sum(a_ab * grad, axis=0)
+        # Diffusion and resistivity act on the periodic part only: exact for G x.
+        periodic_ab = own.vector_potential[:, None] - other.vector_potential
         lap = None
         if self.diffusion:
-            rho_ab = 0.5 * (a["rho"] + b["rho"])
-            # Diffusion acts on the periodic part only: exact for the linear part G x.
-            lap = (b["m"] / rho_ab**2 * geom.dw_a * geom.inv_r) * (a["A"][:, None] - b["A"])
-        resistive = resistive_pair(a, b, geom, "A") if self.resistivity else None
+            rho_ab = 0.5 * (a.density + b.density)
+            lap = (b.mass / rho_ab**2 * geom.dw_a * geom.inv_r) * periodic_ab
+        resistive = resistive_pair(a, b, geom, periodic_ab) if self.resistivity else None
         return rate, div, lap, resistive
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):

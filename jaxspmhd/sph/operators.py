@@ -8,9 +8,10 @@ vectorised), which keeps the working set in cache (docs/performance.md).
 Layout: inside a pair term the neighbour axis K is last. Fields of the neighbours b are
 (K,) for scalars and (3, K) for vectors (gathered from component-first copies), the
 separation ``pair.dx`` is (3, K), the fields of particle a keep their own shapes ((3,)
-for vectors, so ``a["v"][:, None] - b["v"]`` is v_ab), and a term returns (..., K)
-arrays that are summed over K. With the short vector axis leading, every operation runs
-along K with unit stride.
+for vectors, so ``a.velocity[:, None] - b.velocity`` is v_ab), and a term returns
+(..., K) arrays that are summed over K. With the short vector axis leading, every
+operation runs along K with unit stride. The per-particle fields of a loop are a
+NamedTuple with full names (fields left ``None`` are absent: nothing is gathered).
 
 Sign conventions: ``dx = x_a - x_b`` (minimum image), ``grad_a W_ab = dW/dr dx / r``,
 ``q_ab = q_a - q_b``. Operators follow Price (2012, J. Comp. Phys. 231, 759), with
@@ -41,19 +42,21 @@ class Pair(NamedTuple):
     r: jax.Array  # (K,) |dx|, clamped away from zero where unused
 
 
-def merge_fields(*groups: dict) -> dict:
-    """The union of per-particle field dicts for one pair loop. A name given twice must
-    name the same array (a loop's own fields and a scheme's share the mass, say); two
-    different arrays under one name are an error, never a silent override."""
-    merged: dict = {}
-    for group in groups:
-        for name, value in group.items():
-            if name in merged and merged[name] is not value:
-                raise ValueError(
-                    f"pair field {name!r} is given twice with different values"
-                )
-            merged[name] = value
-    return merged
+class DensityParticle(NamedTuple):
+    """Per-particle fields of the density loop."""
+
+    mass: jax.Array  # (N,)
+    smoothing_length: jax.Array  # (N,)
+
+
+class OperatorParticle(NamedTuple):
+    """Per-particle fields of the derivative, Laplacian and smoothing operators."""
+
+    quantity: jax.Array  # (N,) or (N, 3) the field operated on
+    mass: jax.Array | None = None  # (N,)
+    smoothing_length: jax.Array | None = None  # (N,)
+    density: jax.Array | None = None  # (N,)
+    omega: jax.Array | None = None  # (N,)
 
 
 def _gather(field, ids):
@@ -171,11 +174,11 @@ class Density(NamedTuple):
 def _density_sums(kernel: Kernel, mass, h, indices, box, position, batch_size):
     def term(a, b, pair):
         return (
-            b["m"] * kernel.value(pair.r, a["h"]),
-            b["m"] * kernel.h_derivative(pair.r, a["h"]),
+            b.mass * kernel.value(pair.r, a.smoothing_length),
+            b.mass * kernel.h_derivative(pair.r, a.smoothing_length),
         )
 
-    fields = {"m": mass, "h": h}
+    fields = DensityParticle(mass, h)
     rho, drho_dh = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     zero = jnp.zeros_like(h)
     rho = rho + mass * kernel.value(zero, h)
@@ -231,12 +234,12 @@ def _operator(kernel, quantity_term, fields, indices, box, position, batch_size)
     """Shared form -(1/(Omega_a rho_a)) sum_b m_b T(q_ab, grad_a W_ab(h_a))."""
 
     def term(a, b, pair):
-        grad_w = kernel.gradient(pair.dx, pair.r, a["h"])
-        q_ab = a["q"][..., None] - b["q"]
-        return b["m"] * quantity_term(q_ab, grad_w)
+        grad_w = kernel.gradient(pair.dx, pair.r, a.smoothing_length)
+        q_ab = a.quantity[..., None] - b.quantity
+        return b.mass * quantity_term(q_ab, grad_w)
 
     total = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
-    return -total / (fields["omega"] * fields["rho"])[:, None]
+    return -total / (fields.omega * fields.density)[:, None]
 
 
 def divergence(
@@ -253,7 +256,7 @@ def divergence(
 ):
     """(div V)_a = -(1/(Omega_a rho_a)) sum_b m_b V_ab . grad_a W_ab(h_a) (Price 2012,
     Eq. 79 with grad-h); the paper's Eq. 7 for div A is this operator. Shape (N,)."""
-    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+    fields = OperatorParticle(vector, mass, h, density, omega)
 
     def dot(q_ab, grad_w):
         return jnp.sum(q_ab * grad_w, axis=0, keepdims=True)
@@ -276,7 +279,7 @@ def curl(
     """(curl V)_a = (1/(Omega_a rho_a)) sum_b m_b V_ab x grad_a W_ab(h_a) (Price 2012,
     Eq. 80), written as -(1/(Omega rho)) sum m_b grad_a W_ab x V_ab; B = curl A of paper
     Eq. 2 uses it. Shape (N, 3)."""
-    fields = {"q": vector, "m": mass, "h": h, "omega": omega, "rho": density}
+    fields = OperatorParticle(vector, mass, h, density, omega)
 
     def cross(q_ab, grad_w):
         return jnp.cross(grad_w, q_ab, axis=0)
@@ -298,7 +301,7 @@ def gradient(
 ):
     """(grad phi)_a = -(1/(Omega_a rho_a)) sum_b m_b phi_ab grad_a W_ab(h_a), exact for
     linear phi up to the kernel's discrete normalisation. Shape (N, 3)."""
-    fields = {"q": scalar, "m": mass, "h": h, "omega": omega, "rho": density}
+    fields = OperatorParticle(scalar, mass, h, density, omega)
 
     def scale(q_ab, grad_w):
         return q_ab * grad_w
@@ -322,14 +325,14 @@ def laplacian(
     (N, 3); returns the same shape."""
     vector = quantity.ndim == 2
     q = quantity if vector else quantity[:, None]
-    fields = {"q": q, "m": mass, "h": h, "rho": density}
+    fields = OperatorParticle(q, mass, h, density)
 
     def term(a, b, pair):
         dw = 0.5 * (
-            kernel.radial_derivative(pair.r, a["h"])
-            + kernel.radial_derivative(pair.r, b["h"])
+            kernel.radial_derivative(pair.r, a.smoothing_length)
+            + kernel.radial_derivative(pair.r, b.smoothing_length)
         )
-        return (2.0 * b["m"] / b["rho"] * dw / pair.r) * (a["q"][:, None] - b["q"])
+        return (2.0 * b.mass / b.density * dw / pair.r) * (a.quantity[:, None] - b.quantity)
 
     out = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     return out if vector else out[:, 0]
@@ -342,11 +345,11 @@ def kernel_smooth(
     particle's own term included, W at h_a, no volume weighting. Shape as ``quantity``."""
     vector = quantity.ndim == 2
     q = quantity if vector else quantity[:, None]
-    fields = {"q": q, "h": h}
+    fields = OperatorParticle(q, smoothing_length=h)
 
     def term(a, b, pair):
-        w = kernel.value(pair.r, a["h"])
-        return w * b["q"], w
+        w = kernel.value(pair.r, a.smoothing_length)
+        return w * b.quantity, w
 
     weighted, norm = pair_sum(term, fields, indices, box, position, batch_size=batch_size)
     w_self = kernel.value(jnp.zeros_like(h), h)

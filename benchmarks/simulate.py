@@ -1,0 +1,202 @@
+"""Whole traced runs (``jaxspmhd.simulate``): the two in-loop neighbour searches, the
+cost and memory of reverse-mode gradients, and vmapped batches.
+
+    python -m benchmarks.simulate search --n 16 32 64
+    python -m benchmarks.simulate gradient --n 16 32 --steps 1000
+    python -m benchmarks.simulate batch --n 16 --members 8 --steps 200
+
+Each measurement runs in a fresh process (its peak resident memory is its own), in
+float64, on the kinematic Roberts flow (``roberts-flow``, the vector potential):
+
+- ``search``: one list build inside a jitted function at n^3 particles, the JAX cell
+  list against the host numba search through ``jax.pure_callback`` (median of
+  ``--repeats`` calls after a warm-up);
+- ``gradient``: ``--steps`` fixed steps, forward only and d E_mag / d(eta, U0) by reverse
+  mode (checkpointed), wall time after compilation and peak resident memory;
+- ``batch``: ``--members`` values of eta in one vmapped call against the same runs one
+  after another (one compiled function each way).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import time
+
+from benchmarks import run_fresh
+
+
+def peak_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _timed(fn, *args, repeats=3):
+    import jax
+
+    jax.block_until_ready(fn(*args))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        times.append(time.perf_counter() - t0)
+    return sorted(times)[len(times) // 2]
+
+
+def _setup(n):
+    import jaxspmhd as jsm
+
+    return jsm.build_setup("roberts-flow", n=n, dtype="float64", relax_time=0.0)
+
+
+def one_search(n: int, repeats: int) -> dict:
+    import jax
+
+    from jaxspmhd.integration.simulate import Capacities, _build
+
+    setup = _setup(n)
+    out = {"n": n, "n_particles": setup.state.n_particles}
+    for search in ("jax", "callback"):
+        caps = Capacities.for_state(setup.config, setup.state, search=search)
+        build = jax.jit(lambda x, h, c=caps: _build(setup.config, c, x, h)[0].indices)
+        out[f"{search}_seconds"] = _timed(
+            build, setup.state.position, setup.state.smoothing_length, repeats=repeats
+        )
+    return out
+
+
+def _run(setup, steps, capacities, dt):
+    import jaxspmhd as jsm
+
+    def energy(x):
+        params = setup.params.replace(eta=x[0], flow_speed=x[1])
+        result = jsm.simulate(
+            setup.config,
+            setup.scheme,
+            setup.state,
+            params,
+            (steps * dt,),
+            capacities=capacities,
+            max_steps=steps + 1,
+            dt=dt,
+        )
+        return result.history["E_mag"][-1]
+
+    return energy
+
+
+def one_gradient(n: int, steps: int, mode: str) -> dict:
+    import jax
+    import jax.numpy as jnp
+
+    from jaxspmhd.integration.simulate import Capacities
+    from jaxspmhd.studies.roberts import stable_step
+
+    setup = _setup(n)
+    caps = Capacities.for_state(setup.config, setup.state, margin=0.5)
+    dt = stable_step(setup)
+    f = _run(setup, steps, caps, dt)
+    x = jnp.asarray([0.04, 16 * jnp.pi])
+    fn = jax.jit(f if mode == "forward" else jax.grad(f))
+    base = peak_mib()
+    t0 = time.perf_counter()
+    jax.block_until_ready(fn(x))
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    jax.block_until_ready(fn(x))
+    wall = time.perf_counter() - t0
+    return {
+        "n": n,
+        "steps": steps,
+        "mode": mode,
+        "seconds": wall,
+        "compile_seconds": first - wall,
+        "peak_rss_mib": peak_mib(),
+        "peak_rss_above_import_mib": peak_mib() - base,
+    }
+
+
+def one_batch(n: int, members: int, steps: int) -> dict:
+    import jax
+    import jax.numpy as jnp
+
+    import jaxspmhd as jsm
+    from jaxspmhd.integration.simulate import Capacities
+    from jaxspmhd.studies.roberts import stable_step
+
+    setup = _setup(n)
+    caps = Capacities.for_state(setup.config, setup.state, margin=0.5)
+    dt = stable_step(setup)
+
+    def energy(eta):
+        result = jsm.simulate(
+            setup.config,
+            setup.scheme,
+            setup.state,
+            setup.params.replace(eta=eta),
+            (steps * dt,),
+            capacities=caps,
+            max_steps=steps + 1,
+            dt=dt,
+        )
+        return result.history["E_mag"][-1], result.flags.rebuilds
+
+    etas = jnp.linspace(0.02, 0.06, members)
+    single = jax.jit(energy)
+    batched = jax.jit(jax.vmap(energy))
+    jax.block_until_ready(single(etas[0]))
+    jax.block_until_ready(batched(etas))
+    t0 = time.perf_counter()
+    for eta in etas:
+        jax.block_until_ready(single(eta))
+    sequential = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _, rebuilds = jax.block_until_ready(batched(etas))
+    vmapped = time.perf_counter() - t0
+    return {
+        "n": n,
+        "members": members,
+        "steps": steps,
+        "sequential_seconds": sequential,
+        "vmapped_seconds": vmapped,
+        "speedup": sequential / vmapped,
+        "rebuilds_per_member": [int(r) for r in rebuilds],
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("what", choices=("search", "gradient", "batch"))
+    parser.add_argument("--n", type=int, nargs="+", default=[16])
+    parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--members", type=int, default=8)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--mode", default="both", choices=("forward", "reverse", "both"))
+    parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        if args.what == "search":
+            result = one_search(args.n[0], args.repeats)
+        elif args.what == "gradient":
+            result = one_gradient(args.n[0], args.steps, args.mode)
+        else:
+            result = one_batch(args.n[0], args.members, args.steps)
+        print(json.dumps(result))
+        return 0
+    for n in args.n:
+        modes = ("forward", "reverse") if args.mode == "both" else (args.mode,)
+        for mode in modes if args.what == "gradient" else (args.mode,):
+            child = [
+                args.what,
+                *("--n", str(n), "--steps", str(args.steps)),
+                *("--members", str(args.members), "--repeats", str(args.repeats)),
+                *("--mode", mode),
+            ]
+            print(
+                json.dumps(run_fresh("benchmarks.simulate", child, "float64")), flush=True
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,200 @@
+"""Kinematic dynamo in the Roberts flow (paper Sect. 3.2): a periodic unit cube,
+k = 2 pi, V = U0 [-sin(ky) cos(kx), sin(kx) cos(ky), cos(ky) cos(kx) / sqrt(2)]
+(paper Eq. 13), U0 = 16 pi, eta = 0.04 (Rm = U0 / (k eta) = 200), isothermal gas with
+c_s = 55 on a cubic lattice (the paper uses 50^3; the default 16^3 runs in minutes).
+
+Kinematic: the particles move with the prescribed flow (the midpoint rule along V each
+step), the velocity is V at the particle, and neither pressure nor the Lorentz force acts
+(``hydro_forces`` and ``lorentz_force`` off): the density is still summed, so the
+induction equation sees the particle arrangement the flow makes, and c_s only sets the
+timestep (C h / (c_s + ...)), as in the paper. U0 is the parameter ``flow_speed``, so a
+run can be differentiated and batched in it. ``planar=true`` sets V_z = 0.
+
+The field is seeded after ``relax_time`` of advection of the lattice (integrated on the
+host with RK4 along V; the paper seeds "after a small relaxation time"). The paper's
+printed seed A = (0, sin(2ky) cos(2kz), sin(2kz) cos(2ky)) / (2k) is a gradient (zero
+curl) and seeds nothing; the default is the sign-corrected
+A = (0, sin(2ky) cos(2kz), -sin(2kz) cos(2ky)) / (2k), i.e. B = (2 sin 2ky sin 2kz, 0, 0)
+(times ``b0``); ``seed=random`` draws a small random field of all low modes instead.
+Reference: :mod:`jaxspmhd.reference.roberts`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    cubic_lattice,
+    make_config,
+    make_setup,
+    make_state,
+    periodic_resolution_option,
+    t_end_option,
+)
+
+K = 2.0 * np.pi
+U0 = 16.0 * np.pi
+
+
+@dataclass(frozen=True)
+class RobertsFlow:
+    """The prescribed velocity ``v(position, time, params)`` (hashable, so it is part of
+    the static configuration), amplitude ``params.flow_speed``."""
+
+    planar: bool = False
+    k: float = K
+
+    def __call__(self, position, time, params):
+        x, y = position[:, 0], position[:, 1]
+        kx, ky = self.k * x, self.k * y
+        vz = jnp.zeros_like(x) if self.planar else jnp.cos(kx) * jnp.cos(ky) / np.sqrt(2.0)
+        v = jnp.stack([-jnp.sin(ky) * jnp.cos(kx), jnp.sin(kx) * jnp.cos(ky), vz], axis=-1)
+        return params.flow_speed * v
+
+
+@dataclass(frozen=True)
+class RobertsFlowOptions:
+    """Options of the kinematic Roberts-flow dynamo."""
+
+    n: int = periodic_resolution_option(16)
+    planar: bool = option(bool, False, "planar flow, V_z = 0 (no dynamo)")
+    seed: str = option(
+        str,
+        "sine",
+        "seed field: sine (corrected paper seed) or random",
+        choices=("sine", "random"),
+    )
+    b0: float = option(float, 1.0, "seed field amplitude", low=0.0, low_open=True)
+    random_seed: int = option(int, 0, "random-number seed of seed=random", low=0)
+    relax_time: float = option(float, 0.01, "advection before the field is seeded", low=0.0)
+    t_end: float = t_end_option(0.25)
+
+
+SHARED_DEFAULTS = {
+    "scheme": "vector-potential",
+    "sound_speed": 55.0,
+    "eta": 0.04,
+    "flow_speed": U0,
+    "alpha": 0.0,
+    "alpha_u": 0.0,
+    "kernel": "cubic",
+}
+
+
+def advect(position, flow, u0: float, duration: float, steps: int = 200):
+    """Positions after ``duration`` along the steady flow (numpy RK4), wrapped."""
+    x = np.asarray(position, dtype=np.float64).copy()
+    if duration <= 0:
+        return x
+    dt = duration / steps
+
+    class _P:
+        flow_speed = u0
+
+    def v(p):
+        return np.asarray(flow(jnp.asarray(p), 0.0, _P))
+
+    for _ in range(steps):
+        k1 = v(x)
+        k2 = v(x + 0.5 * dt * k1)
+        k3 = v(x + 0.5 * dt * k2)
+        k4 = v(x + dt * k3)
+        x = x + dt * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
+    return np.mod(x, 1.0)
+
+
+def sine_vector_potential(b0: float):
+    def potential(x):
+        y, z = x[:, 1], x[:, 2]
+        a = np.zeros_like(x)
+        a[:, 1] = b0 * np.sin(2 * K * y) * np.cos(2 * K * z) / (2 * K)
+        a[:, 2] = -b0 * np.sin(2 * K * z) * np.cos(2 * K * y) / (2 * K)
+        return a
+
+    def field(x):
+        b = np.zeros_like(x)
+        b[:, 0] = 2.0 * b0 * np.sin(2 * K * x[:, 1]) * np.sin(2 * K * x[:, 2])
+        return b
+
+    return potential, field
+
+
+def random_vector_potential(b0: float, seed: int, max_mode: int = 2):
+    """A = sum over wave vectors 2 pi (i, j, l), |i|, |j|, |l| <= max_mode, of random
+    amplitudes c cos(k . x) + s sin(k . x), scaled so that rms |B| is about b0."""
+    rng = np.random.default_rng(seed)
+    r = np.arange(-max_mode, max_mode + 1)
+    waves = np.array([(i, j, l) for i in r for j in r for l in r if (i, j, l) != (0, 0, 0)])
+    waves = 2 * np.pi * waves.astype(np.float64)
+    cos_amp = rng.normal(size=(len(waves), 3))
+    sin_amp = rng.normal(size=(len(waves), 3))
+    norm = np.linalg.norm(waves, axis=1)
+    scale = b0 / np.sqrt(len(waves)) / norm
+
+    def potential(x):
+        phase = x @ waves.T
+        return (np.cos(phase) * scale) @ cos_amp + (np.sin(phase) * scale) @ sin_amp
+
+    def field(x):
+        phase = x @ waves.T
+        # curl of c cos(k.x) + s sin(k.x): k x (c (-sin) + s cos)
+        out = np.zeros_like(x)
+        for i, wave in enumerate(waves):
+            coeff = (
+                -np.sin(phase[:, i])[:, None] * cos_amp[i]
+                + np.cos(phase[:, i])[:, None] * sin_amp[i]
+            )
+            out += scale[i] * np.cross(wave, coeff)
+        return out
+
+    return potential, field
+
+
+def build(options) -> Setup:
+    n = int(options["n"])
+    spacing = 1.0 / n
+    flow = RobertsFlow(planar=bool(options["planar"]))
+    x = cubic_lattice((n, n, n), spacing, (0.0, 0.0, 0.0))
+    x = advect(x, flow, float(options["flow_speed"]), float(options["relax_time"]))
+    config = make_config(
+        options,
+        box=Box(),
+        eos="isothermal",
+        hydro_forces=False,
+        lorentz_force=False,
+        prescribed_velocity=flow,
+    )
+    c_s = float(options["sound_speed"])
+    state = make_state(
+        x,
+        np.zeros_like(x),
+        np.full(len(x), spacing**3),
+        np.full(len(x), c_s**2),
+        np.full(len(x), config.h_fact * spacing),
+        dtype=options["dtype"],
+        alpha=float(options["alpha"]),
+    )
+    b0 = float(options["b0"])
+    if options["seed"] == "random":
+        potential, field = random_vector_potential(b0, int(options["random_seed"]))
+    else:
+        potential, field = sine_vector_potential(b0)
+    return make_setup(
+        state, config, options, vector_potential=potential, magnetic_field=field
+    )
+
+
+PROBLEM = Problem(
+    "roberts-flow",
+    "kinematic Roberts-flow dynamo (paper Sect. 3.2), Rm = 200, t_end = 0.25",
+    RobertsFlowOptions,
+    build,
+    SHARED_DEFAULTS,
+)

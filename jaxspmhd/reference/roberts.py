@@ -1,0 +1,207 @@
+"""Kinematic dynamo of the Roberts flow: a Fourier–Galerkin eigenvalue solution of the
+induction equation, independent of the SPH code (numpy only).
+
+The flow (paper Eq. 13; Roberts 1972, Phil. Trans. R. Soc. A 271, 411) is
+
+    V = U0 [-sin(ky) cos(kx), sin(kx) cos(ky), cos(kx) cos(ky) / sqrt(2)],
+
+steady and independent of z, with k = 2 pi / L. The kinematic induction equation
+dB/dt = curl(V x B) + eta lap B is linear with coefficients independent of z and periodic
+in x and y, so its solutions separate into B = exp(i k_z z + s t) sum_{p,q} b_pq
+exp(i k (p x + q y)) (a periodic box of side L allows k_z = 2 pi m / L and integer p, q;
+the box-periodic, zero-Bloch-wavenumber family is the one a periodic simulation holds).
+Truncating to |p|, |q| <= M gives a linear system db/dt = L b; the largest real part
+of L's eigenvalues is the field's growth rate sigma (the magnetic energy grows at
+2 sigma), found by evolving b with exp(L t) until one mode dominates.
+
+The flow's modes sit at (p, q) = (+-1, +-1), so it couples (p, q) only to
+(p +- 1, q +- 1): the problem splits into two classes that never mix, *even*
+(p + q even) and *odd* (p + q odd). div B obeys d(div B)/dt = eta lap div B, so
+non-solenoidal eigenvectors decay and never set the growth rate.
+
+With V_z = 0 (``planar``) the field cannot grow: the anti-dynamo theorem for planar
+flows (Zeldovich 1957) — every eigenvalue has a negative real part.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import linalg as sparse_linalg
+
+CLASSES = ("even", "odd")
+
+
+def flow(position, u0: float, k: float = 2.0 * np.pi, planar: bool = False):
+    """The Roberts-flow velocity at ``position`` (N, 3), shape (N, 3)."""
+    x, y = position[..., 0], position[..., 1]
+    vz = 0.0 if planar else np.cos(k * x) * np.cos(k * y) / np.sqrt(2.0)
+    return u0 * np.stack(
+        [-np.sin(k * y) * np.cos(k * x), np.sin(k * x) * np.cos(k * y), vz + 0.0 * x],
+        axis=-1,
+    )
+
+
+def _cross_matrix(v):
+    """[v]_x with [v]_x b = v x b (complex 3-vector v)."""
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=complex)
+
+
+def _flow_modes(u0: float, planar: bool):
+    """Fourier coefficients of V at (dp, dq) in {-1, 1}^2:
+    sin(k y) cos(k x) -> sign(dq) / (4i), sin(k x) cos(k y) -> sign(dp) / (4i),
+    cos(k x) cos(k y) -> 1/4."""
+    modes = {}
+    for dp in (-1, 1):
+        for dq in (-1, 1):
+            vx = -u0 * dq / 4j
+            vy = u0 * dp / 4j
+            vz = 0.0 if planar else u0 / (4.0 * np.sqrt(2.0))
+            modes[(dp, dq)] = np.array([vx, vy, vz], dtype=complex)
+    return modes
+
+
+def induction_matrix(
+    kz: float,
+    eta: float,
+    u0: float,
+    *,
+    truncation: int,
+    k: float = 2.0 * np.pi,
+    planar: bool = False,
+    symmetry: str = "even",
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Galerkin matrix (sparse CSR) of dB/dt = curl(V x B) + eta lap B for
+    B ~ exp(i kz z) on the modes |p|, |q| <= ``truncation`` of one symmetry class;
+    returns (matrix, modes), modes (n, 2) integer (p, q), the unknowns ordered (mode,
+    component).
+
+    In Fourier space (V x B)_P = sum_d V_d x b_{P-d} and curl E = i K x E with
+    K_P = (k p, k q, kz), so the block coupling mode Q to P = Q + d is [i K_P]_x [V_d]_x,
+    and the diagonal adds -eta |K_P|^2.
+    """
+    if symmetry not in CLASSES:
+        raise ValueError(f"symmetry must be one of {CLASSES}, got {symmetry!r}")
+    m = truncation
+    grid = [(p, q) for p in range(-m, m + 1) for q in range(-m, m + 1)]
+    parity = 0 if symmetry == "even" else 1
+    modes = np.array([pq for pq in grid if (pq[0] + pq[1]) % 2 == parity])
+    index = {tuple(pq): i for i, pq in enumerate(modes)}
+    n = len(modes)
+    flow_modes = {d: _cross_matrix(v) for d, v in _flow_modes(u0, planar).items()}
+    rows, cols, values = [], [], []
+    block_r, block_c = np.meshgrid(np.arange(3), np.arange(3), indexing="ij")
+
+    def add(i, j, block):
+        rows.append(3 * i + block_r.ravel())
+        cols.append(3 * j + block_c.ravel())
+        values.append(block.ravel())
+
+    for i, (p, q) in enumerate(modes):
+        wave = np.array([k * p, k * q, kz])
+        curl = _cross_matrix(1j * wave)
+        add(i, i, -eta * (wave @ wave) * np.eye(3, dtype=complex))
+        for (dp, dq), v_cross in flow_modes.items():
+            j = index.get((p - dp, q - dq))
+            if j is not None:
+                add(i, j, curl @ v_cross)
+    matrix = sparse.csr_matrix(
+        (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(3 * n, 3 * n),
+    )
+    return matrix, modes
+
+
+class GrowthRate(NamedTuple):
+    """The fastest-growing mode of one (k_z, symmetry class)."""
+
+    kz: float
+    symmetry: str
+    sigma: float  # growth rate of the field (energy: 2 sigma)
+    change: float  # |sigma - sigma over the first half of the fit window|: convergence
+    mode: np.ndarray  # (n, 3) complex b_pq of the grown field, unit norm
+    modes: np.ndarray  # (n, 2) integer (p, q)
+
+
+def growth_rate(
+    kz: float,
+    eta: float,
+    u0: float,
+    *,
+    truncation: int = 24,
+    k: float = 2.0 * np.pi,
+    planar: bool = False,
+    symmetry: str = "even",
+    interval: float = 0.05,
+    intervals: int = 40,
+    seed: int = 0,
+) -> GrowthRate:
+    """Growth rate of the fastest mode of one k_z and symmetry class.
+
+    The field is evolved exactly in the truncated space, b(t + tau) = exp(L tau) b(t)
+    (``scipy.sparse.linalg.expm_multiply``), from a random start, for ``intervals``
+    intervals ``tau`` (normalised after each): the fastest-growing mode takes over
+    whatever its frequency, which Arnoldi iterations for the rightmost eigenvalue of
+    this strongly non-normal operator do not find reliably. sigma is the least-squares
+    slope of log |b| over the second half of the run; ``change`` compares it with the
+    slope over the first half of that window (small once one mode dominates).
+    """
+    matrix, modes = induction_matrix(
+        kz, eta, u0, truncation=truncation, k=k, planar=planar, symmetry=symmetry
+    )
+    rng = np.random.default_rng(seed)
+    b = rng.normal(size=matrix.shape[0]) + 1j * rng.normal(size=matrix.shape[0])
+    b /= np.linalg.norm(b)
+    log_norm = [0.0]
+    for _ in range(intervals):
+        b = sparse_linalg.expm_multiply(matrix * interval, b)
+        norm = np.linalg.norm(b)
+        log_norm.append(log_norm[-1] + np.log(norm))
+        b /= norm
+    times = interval * np.arange(intervals + 1)
+    half = intervals // 2
+    sigma = float(np.polyfit(times[half:], log_norm[half:], 1)[0])
+    quarter = half + (intervals - half) // 2
+    early = float(np.polyfit(times[half : quarter + 1], log_norm[half : quarter + 1], 1)[0])
+    return GrowthRate(
+        float(kz), symmetry, sigma, abs(sigma - early), b.reshape(-1, 3), modes
+    )
+
+
+def box_growth_rates(
+    eta: float,
+    u0: float,
+    *,
+    max_m: int = 4,
+    box: float = 1.0,
+    truncation: int = 24,
+    planar: bool = False,
+) -> list[GrowthRate]:
+    """Growth rates of every k_z = 2 pi m / box (m = 0 .. ``max_m``) and class that a
+    periodic box of side ``box`` allows (k = 2 pi / box), fastest first."""
+    k = 2.0 * np.pi / box
+    rates = [
+        growth_rate(
+            2.0 * np.pi * m / box,
+            eta,
+            u0,
+            truncation=truncation,
+            k=k,
+            planar=planar,
+            symmetry=symmetry,
+        )
+        for m in range(max_m + 1)
+        for symmetry in CLASSES
+    ]
+    return sorted(rates, key=lambda r: -r.sigma)
+
+
+def seed_field(position, k: float = 2.0 * np.pi):
+    """B = curl A of the default seed A = (0, sin(2ky) cos(2kz), -sin(2kz) cos(2ky))/(2k):
+    B = (2 sin(2ky) sin(2kz), 0, 0), the (p, q) = (0, +-2) modes at k_z = +-2k (even
+    class). The seed printed in the paper (+ sign on A_z) is a gradient with zero curl."""
+    y, z = position[..., 1], position[..., 2]
+    bx = 2.0 * np.sin(2 * k * y) * np.sin(2 * k * z)
+    return np.stack([bx, 0.0 * bx, 0.0 * bx], axis=-1)

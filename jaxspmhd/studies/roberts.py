@@ -1,0 +1,150 @@
+"""The growth rate of the kinematic Roberts-flow dynamo (``roberts-flow``, paper
+Sect. 3.2) as a differentiable, vmappable function of eta and U0.
+
+The run is :func:`jaxspmhd.simulate` with a fixed step, so its step sequence does not
+depend on (eta, U0) and the derivative is exact for the discrete run
+(docs/method.md). The growth rate is the least-squares slope of log E_B over the
+``window`` of times, E_B = sum m |B|^2 / (2 rho): the magnetic energy's rate, twice the
+field's (the reference :mod:`jaxspmhd.reference.roberts` gives the field's sigma).
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.errors import InputError
+from jaxspmhd.integration.rates import initialise
+from jaxspmhd.integration.simulate import Capacities, simulate
+from jaxspmhd.neighbours.lists import build_neighbour_list
+from jaxspmhd.problems import build_setup
+
+DEFAULT_WINDOW = (0.05, 0.2)
+_SETUPS: dict = {}
+
+
+def _setup(n: int, planar: bool, scheme: str, dtype: str):
+    """The set-up, its capacities and its fixed step, built once per resolution."""
+    key = (n, planar, scheme, dtype)
+    if key not in _SETUPS:
+        setup = build_setup(
+            "roberts-flow",
+            n=n,
+            planar=planar,
+            scheme=scheme,
+            dtype=dtype,
+            relax_time=0.0,
+        )
+        capacities = Capacities.for_state(setup.config, setup.state, margin=0.5)
+        _SETUPS[key] = (setup, capacities, stable_step(setup))
+    return _SETUPS[key]
+
+
+def stable_step(setup, safety: float = 0.5) -> float:
+    """Half the adaptive step of the set-up at its default parameters (U0 = 16 pi,
+    eta = 0.04): a fixed dt that stays stable for U0 up to about twice the default.
+    The signal speed in kinematic mode is c_s + beta max(-v_ab . r_hat, 0), so it
+    grows with U0."""
+    state = setup.state
+    nbr = build_neighbour_list(
+        state.position,
+        state.smoothing_length,
+        setup.config.box,
+        setup.config.kernel.support,
+        setup.config.skin,
+    )
+    settled = jax.jit(lambda s, p, nb: initialise(setup.config, p, s, nb, setup.scheme))(
+        state, setup.params, nbr
+    )
+    return safety * float(settled.dt)
+
+
+def roberts_history(
+    eta,
+    u0,
+    *,
+    n: int = 16,
+    planar: bool = False,
+    scheme: str = "vector-potential",
+    window: tuple[float, float] = DEFAULT_WINDOW,
+    points: int = 16,
+    dt: float | None = None,
+    dtype: str = "float64",
+):
+    """The run of :func:`roberts_growth_rate`: (times, E_B at those times, flags),
+    the times ``points`` equal steps over ``window`` (t = 0 is the seeding)."""
+    setup, capacities, default_dt = _setup(int(n), bool(planar), scheme, dtype)
+    step = default_dt if dt is None else float(dt)
+    t0, t1 = float(window[0]), float(window[1])
+    if not 0.0 <= t0 < t1:
+        raise InputError(f"roberts_growth_rate: window must be 0 <= t0 < t1, got {window}")
+    times = np.linspace(t0, t1, int(points))
+    gaps = np.diff(np.concatenate([[0.0], times]))
+    max_steps = int(math.ceil(gaps.max() / step)) + 1
+    params = setup.params.replace(
+        eta=jnp.asarray(eta, setup.params.eta.dtype),
+        flow_speed=jnp.asarray(u0, setup.params.flow_speed.dtype),
+    )
+    result = simulate(
+        setup.config,
+        setup.scheme,
+        setup.state,
+        params,
+        times,
+        capacities=capacities,
+        max_steps=max_steps,
+        dt=step,
+    )
+    return result.history["t"], result.history["E_mag"], result.flags
+
+
+def roberts_growth_rate(
+    eta,
+    u0,
+    *,
+    n: int = 16,
+    planar: bool = False,
+    scheme: str = "vector-potential",
+    window: tuple[float, float] = DEFAULT_WINDOW,
+    points: int = 16,
+    dt: float | None = None,
+    dtype: str = "float64",
+):
+    """Exponential growth rate of the magnetic energy of the kinematic Roberts flow.
+
+    Runs ``roberts-flow`` at ``n`` particles per unit length (the sign-corrected sine
+    seed at t = 0, the lattice unrelaxed so U0 enters only through the flow) with the
+    fixed step ``dt`` (default :func:`stable_step`), and returns the least-squares
+    slope of log E_B against t over ``points`` times spanning ``window``
+    (default 0.05 to 0.2: after the seed has turned into the growing mode).
+    Differentiable in ``eta`` and ``u0`` (reverse and forward mode) and vmappable over
+    them. Neighbour capacities are fixed with 50% headroom; a run that needed more
+    returns NaN rather than a wrong rate (check with :func:`roberts_history`'s flags).
+    """
+    times, energy, flags = roberts_history(
+        eta,
+        u0,
+        n=n,
+        planar=planar,
+        scheme=scheme,
+        window=window,
+        points=points,
+        dt=dt,
+        dtype=dtype,
+    )
+    _, capacities, _ = _setup(int(n), bool(planar), scheme, dtype)
+    log_e = jnp.log(energy)
+    t = times - jnp.mean(times)
+    slope = jnp.sum(t * (log_e - jnp.mean(log_e))) / jnp.sum(t * t)
+    fitted = (
+        (flags.required_capacity <= capacities.capacity)
+        & (flags.required_cell_capacity <= capacities.cell_capacity)
+        & ~flags.cell_too_small
+        & ~flags.list_invalid
+        & ~flags.not_finite
+        & ~flags.steps_exhausted
+    )
+    return jnp.where(fitted, slope, jnp.nan)

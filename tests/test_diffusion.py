@@ -1,0 +1,49 @@
+"""Explicit diffusion eta lap A (vector potential) and eta lap B (direct induction):
+a sine field on particles at rest decays at exactly eta k^2 (field) in the continuum."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxspmhd as jsm
+from jaxspmhd.integration.simulate import Capacities
+
+ETA, K = 0.04, 2 * np.pi
+TIMES = (0.01, 0.05)
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_sine_field_decays_at_eta_k_squared(scheme):
+    setup = jsm.build_setup(
+        "roberts-flow", n=16, scheme=scheme, dtype="float64", relax_time=0.0, flow_speed=0.0
+    )
+    x = np.asarray(setup.state.position)
+    if scheme == "vector-potential":
+        # A_z = sin(k x) / k: B = curl A = (0, -cos(k x), 0)
+        field = np.zeros_like(x)
+        field[:, 2] = np.sin(K * x[:, 0]) / K
+    else:
+        field = np.zeros_like(x)
+        field[:, 1] = -np.cos(K * x[:, 0])
+    state = setup.state.replace(magnetic=jnp.asarray(field))
+    params = setup.params.replace(eta=jnp.asarray(ETA))
+    capacities = Capacities.for_state(setup.config, setup.state)
+    result = jax.jit(
+        lambda s, p: jsm.simulate(
+            setup.config,
+            setup.scheme,
+            s,
+            p,
+            TIMES,
+            capacities=capacities,
+            max_steps=200,
+        )
+    )(state, params)
+    assert not bool(result.flags.steps_exhausted)
+    t, energy = np.asarray(result.history["t"]), np.asarray(result.history["E_mag"])
+    rate = -np.log(energy[1] / energy[0]) / (t[1] - t[0])
+    # Energy decays at 2 eta k^2. The SPH Laplacian on the lattice (16 particles per
+    # wavelength, cubic kernel, k h = 0.47) is measured 3.5% below the continuum in
+    # both schemes (the same operator acts on A and on B); the bound leaves 1.5 points.
+    assert 0.95 < rate / (2 * ETA * K**2) < 1.0

@@ -1,0 +1,158 @@
+"""Whole runs as JAX functions (jsm.simulate): neighbour lists rebuilt inside the traced
+loop, vmap equal to separate runs, gradients against finite differences and forward
+mode, capacity overflow redone, and the driver's host loop as the reference."""
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxspmhd as jsm
+from jaxspmhd.integration.simulate import Capacities, fits, redo_until_fits
+
+# A kinematic Roberts flow at 8^3: the particles cross a skin every step or two, so a
+# run of 24 steps rebuilds its list about 15 times.
+ROBERTS = {"n": 8, "dtype": "float64", "relax_time": 0.0}
+DT = 5e-4
+TIMES = (6 * DT, 12 * DT, 24 * DT)
+
+
+_SETUPS = {}
+
+
+def roberts(scheme="vector-potential"):
+    """The set-up and capacities of ``scheme``, built once (on the host, before any
+    trace)."""
+    if scheme not in _SETUPS:
+        setup = jsm.build_setup("roberts-flow", scheme=scheme, **ROBERTS)
+        _SETUPS[scheme] = setup, Capacities.for_state(setup.config, setup.state)
+    return _SETUPS[scheme]
+
+
+def run_roberts(params, scheme="vector-potential", capacities=None, checkpoint=True):
+    setup, default = roberts(scheme)
+    return jsm.simulate(
+        setup.config,
+        setup.scheme,
+        setup.state,
+        params,
+        TIMES,
+        capacities=capacities or default,
+        max_steps=16,
+        dt=DT,
+        checkpoint=checkpoint,
+    )
+
+
+def final_energy(eta, u0, scheme="vector-potential"):
+    setup, _ = roberts(scheme)
+    params = setup.params.replace(eta=eta, flow_speed=u0)
+    return run_roberts(params, scheme).history["E_mag"][-1]
+
+
+_RUNS = {}
+
+
+def jitted_run(capacities):
+    """``run_roberts`` jitted once per capacities (shared by the tests)."""
+    if capacities not in _RUNS:
+        _RUNS[capacities] = jax.jit(functools.partial(run_roberts, capacities=capacities))
+    return _RUNS[capacities]
+
+
+def test_run_rebuilds_its_list_and_reaches_every_output_time():
+    setup, capacities = roberts()
+    result = jitted_run(capacities)(setup.params)
+    np.testing.assert_allclose(result.history["t"], TIMES, rtol=0, atol=1e-15)
+    assert fits(result.flags, capacities)
+    assert int(result.flags.rebuilds) >= 10
+    assert not bool(result.flags.steps_exhausted | result.flags.not_finite)
+
+
+@pytest.mark.parametrize(
+    ("problem", "options"),
+    [
+        ("sound-wave", {"n": 12, "amplitude": 0.05, "t_end": 0.1, "skin": 0.01}),
+        ("roberts-flow", {**ROBERTS, "t_end": 0.012}),
+    ],
+)
+def test_traced_run_equals_the_host_driver(problem, options):
+    """The same run through the command-line driver's host loop (numba lists rebuilt
+    between jitted chunks, the same adaptive dt): equal to round-off."""
+    setup = jsm.build_setup(problem, **{"dtype": "float64", "n_outputs": 2, **options})
+    host = jsm.run(setup, progress=False)
+    capacities = Capacities.for_state(setup.config, setup.state)
+    result = jax.jit(
+        lambda state, params: jsm.simulate(
+            setup.config,
+            setup.scheme,
+            state,
+            params,
+            setup.output_times[1:],
+            capacities=capacities,
+            max_steps=host.steps,
+        )
+    )(setup.state, setup.params)
+    assert int(result.state.step) == host.steps
+    assert int(result.flags.rebuilds) > 1
+    for name in ("position", "velocity", "density", "magnetic", "magnetic_field"):
+        np.testing.assert_allclose(
+            getattr(result.state, name),
+            getattr(host.state, name),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=name,
+        )
+
+
+def test_vmap_over_parameters_equals_separate_runs():
+    setup, _ = roberts()
+    history = jax.jit(lambda eta: run_roberts(setup.params.replace(eta=eta)).history)
+    etas = jnp.asarray([0.02, 0.04, 0.06])
+    batch = jax.vmap(history)(etas)
+    for i, eta in enumerate(etas):
+        single = history(eta)
+        np.testing.assert_allclose(batch["E_mag"][i], single["E_mag"], rtol=1e-12)
+        np.testing.assert_allclose(batch["mean_B"][i], single["mean_B"], rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "scheme",
+    ["vector-potential", pytest.param("direct-induction", marks=pytest.mark.slow)],
+)
+def test_gradient_equals_forward_mode_and_finite_differences(scheme):
+    """d E_mag(t_end) / d(eta, U0): reverse mode, forward mode (both columns of the
+    Jacobian from one jvp, vmapped over the tangents) and central differences."""
+    point = jnp.asarray([0.04, 16 * np.pi])
+    roberts(scheme)
+
+    def f(x):
+        return final_energy(x[0], x[1], scheme)
+
+    grad = jax.jit(jax.grad(f))(point)
+    tangents = jnp.eye(2)
+    forward = jax.jit(jax.vmap(lambda t: jax.jvp(f, (point,), (t,))[1]))(tangents)
+    np.testing.assert_allclose(grad, forward, rtol=1e-8)
+    value = jax.jit(f)
+    for i, step in enumerate((1e-5, 1e-4)):
+        shift = step * tangents[i]
+        fd = (value(point + shift) - value(point - shift)) / (2 * step)
+        np.testing.assert_allclose(grad[i], fd, rtol=1e-4)
+
+
+def test_overflow_is_redone_and_equals_the_larger_capacity_run():
+    setup, capacities = roberts()
+    small = Capacities(8, 4, capacities.grid)
+
+    def call(caps):
+        result = jitted_run(caps)(setup.params)
+        return result.history, result.flags
+
+    _, flags = call(small)
+    assert not fits(flags, small)
+    redone, flags, used = redo_until_fits(call, small, setup.config, setup.state)
+    assert used.capacity > 8 and fits(flags, used)
+    reference, _ = call(capacities)
+    np.testing.assert_allclose(redone["E_mag"], reference["E_mag"], rtol=1e-12)
