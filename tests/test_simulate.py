@@ -2,6 +2,7 @@
 loop, vmap equal to separate runs, gradients against finite differences and forward
 mode, capacity overflow redone, and the driver's host loop as the reference."""
 
+import dataclasses
 import functools
 
 import jax
@@ -142,9 +143,11 @@ def test_gradient_equals_forward_mode_and_finite_differences(scheme):
         np.testing.assert_allclose(grad[i], fd, rtol=1e-4)
 
 
-def test_overflow_is_redone_and_equals_the_larger_capacity_run():
-    setup, capacities = roberts()
-    small = Capacities(8, 4, capacities.grid)
+@pytest.mark.parametrize("search", ["jax", "callback"])
+def test_overflow_is_redone_and_equals_the_larger_capacity_run(search):
+    setup, default = roberts()
+    capacities = dataclasses.replace(default, search=search)
+    small = Capacities(8, 4, capacities.grid, search)
 
     def call(caps):
         result = jitted_run(caps)(setup.params)

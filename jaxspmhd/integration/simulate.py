@@ -53,19 +53,27 @@ from jaxspmhd.neighbours.lists import build_neighbour_list, is_valid
 SEARCHES = ("jax", "callback")
 
 
+def default_search() -> str:
+    """The host numba search through ``pure_callback`` on the CPU, where it builds a
+    list about 20 times faster than the JAX cell list (docs/performance.md); the JAX
+    cell list on an accelerator, where a host build would copy the particles off the
+    device at every rebuild."""
+    return "callback" if jax.default_backend() == "cpu" else "jax"
+
+
 @dataclasses.dataclass(frozen=True)
 class Capacities:
     """The fixed shapes of a traced run's neighbour list (static, hashable):
     ``capacity`` neighbours per particle, ``cell_capacity`` particles per cell, the cell
-    ``grid``, and the ``search`` that rebuilds the list: ``"jax"`` (the cell list in
-    JAX, :mod:`jaxspmhd.neighbours.jax_cells`) or ``"callback"`` (the host numba search
-    through ``jax.pure_callback``, :mod:`jaxspmhd.neighbours.callback`; it uses only
-    ``capacity``)."""
+    ``grid``, and the ``search`` that rebuilds the list: ``"callback"`` (the host numba
+    search through ``jax.pure_callback``, :mod:`jaxspmhd.neighbours.callback`; it uses
+    only ``capacity``) or ``"jax"`` (the cell list in JAX,
+    :mod:`jaxspmhd.neighbours.jax_cells`)."""
 
     capacity: int
     cell_capacity: int
     grid: CellGrid
-    search: str = "jax"
+    search: str = "callback"
 
     def __post_init__(self):
         if self.search not in SEARCHES:
@@ -81,11 +89,12 @@ class Capacities:
         *,
         margin: float = 0.25,
         h_growth: float = 1.25,
-        search: str = "jax",
+        search: str | None = None,
     ) -> Capacities:
         """Capacities for ``state`` with headroom: cells of ``h_growth`` times today's
         largest search radius, and ``margin`` more room than today's fullest row and
-        cell (counted on the host)."""
+        cell (counted on the host). ``search``: the list build, by default the faster
+        on the backend in use (:func:`default_search`)."""
         support = config.kernel.support
         x = np.asarray(state.position, dtype=np.float64)
         h = np.asarray(state.smoothing_length, dtype=np.float64)
@@ -98,7 +107,7 @@ class Capacities:
             capacity=_round_up((1.0 + margin) * rows),
             cell_capacity=_round_up((1.0 + margin) * fullest),
             grid=grid,
-            search=search,
+            search=search or default_search(),
         )
 
 
@@ -274,7 +283,10 @@ def simulate(
 
                     nbr, flags = lax.cond(fresh, lambda a: a, rebuild, (nbr, flags))
                     result = step(state, params, nbr, t_out)
-                    done = result.list_valid | ~result.finite
+                    # Only the list decides a second attempt: a predicate that depends
+                    # on batched values (finiteness does, under vmap over parameters)
+                    # would turn every cond into a select that takes both branches.
+                    done = result.list_valid
                     h_next = jnp.maximum(
                         result.state.smoothing_length, state.smoothing_length
                     )
@@ -296,8 +308,9 @@ def simulate(
             )
             return new_state, nbr, flags
 
-        active = (state.time < t_out) & ~flags.not_finite & ~flags.list_invalid
-        return lax.cond(active, take, lambda c: c, carry)
+        # A failed member holds its state (``ok`` above) rather than ending the loop,
+        # so the predicate stays unbatched when only the parameters are batched.
+        return lax.cond(state.time < t_out, take, lambda c: c, carry)
 
     n_chunks, per_chunk = _chunks(max_steps)
 

@@ -38,7 +38,7 @@ def _setup(n: int, planar: bool, scheme: str, dtype: str):
             dtype=dtype,
             relax_time=0.0,
         )
-        capacities = Capacities.for_state(setup.config, setup.state, margin=0.5)
+        capacities = Capacities.for_state(setup.config, setup.state, margin=1.0)
         _SETUPS[key] = (setup, capacities, stable_step(setup))
     return _SETUPS[key]
 
@@ -119,10 +119,11 @@ def roberts_growth_rate(
     seed at t = 0, the lattice unrelaxed so U0 enters only through the flow) with the
     fixed step ``dt`` (default :func:`stable_step`), and returns the least-squares
     slope of log E_B against t over ``points`` times spanning ``window``
-    (default 0.05 to 0.2: after the seed has turned into the growing mode).
+    (default 0.05 to 0.2).
     Differentiable in ``eta`` and ``u0`` (reverse and forward mode) and vmappable over
-    them. Neighbour capacities are fixed with 50% headroom; a run that needed more
-    returns NaN rather than a wrong rate (check with :func:`roberts_history`'s flags).
+    them. Neighbour capacities are fixed at twice the initial counts (the flow bunches
+    the particles); a run that needed more returns NaN rather than a wrong rate (check
+    with :func:`roberts_history`'s flags).
     """
     times, energy, flags = roberts_history(
         eta,
