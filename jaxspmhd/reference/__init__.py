@@ -1,4 +1,4 @@
-"""Reference solutions, independent of the SPH code (numpy only)."""
+"""Reference solutions, independent of the SPH code (numpy and scipy only)."""
 
 from jaxspmhd.reference.riemann import exact_riemann
 
