@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -85,8 +86,11 @@ def cmd_run(args) -> int:
         for key in ("n", "dtype", "scheme"):
             if getattr(args, key) is not None:
                 overrides[key] = getattr(args, key)
-        setup = build_setup(args.problem, **overrides)
         run_dir = Path(args.out) if args.out else Path("runs") / args.problem
+        members = _batch_members(overrides)
+        if members is not None:
+            return _run_batch(args, overrides, members, run_dir)
+        setup = build_setup(args.problem, **overrides)
         _refuse_overwrite(run_dir, -1, args.overwrite)
         run = Run(setup, run_dir, progress=not args.quiet)
         result = run.execute()
@@ -98,6 +102,68 @@ def cmd_run(args) -> int:
     if not args.no_plot:
         for path in plot_run(run_dir):
             print(f"figure: {path}")
+    return 0
+
+
+def _batch_members(overrides: dict[str, str]) -> list[dict[str, str]] | None:
+    """The members of a batch, one dict of values per member, when some ``--set``
+    gives a comma-separated list (every list the same length); None otherwise."""
+    from jaxspmhd.core.state import Params
+
+    lists = {
+        k: v.split(",") for k, v in overrides.items() if isinstance(v, str) and "," in v
+    }
+    if not lists:
+        return None
+    physical = {f.name for f in dataclasses.fields(Params)}
+    for key in lists:
+        if key not in physical:
+            names = ", ".join(sorted(physical))
+            raise InputError(
+                f"--set {key}=...: only physical parameters ({names}) take a list of values"
+            )
+    lengths = {len(v) for v in lists.values()}
+    if len(lengths) > 1:
+        given = ", ".join(f"{k} has {len(v)}" for k, v in lists.items())
+        raise InputError(f"--set lists must have the same length ({given})")
+    count = lengths.pop()
+    return [{k: v[i].strip() for k, v in lists.items()} for i in range(count)]
+
+
+def _run_batch(args, overrides, members, run_dir: Path) -> int:
+    """The members in one vmapped call (jaxspmhd.run.batch), a run directory each."""
+    from jaxspmhd.plotting.figures import plot_run
+    from jaxspmhd.problems import build_setup
+    from jaxspmhd.run.batch import member_name, run_batch, summary_table
+
+    setups = [build_setup(args.problem, **{**overrides, **m}) for m in members]
+    values = [{k: float(getattr(s.params, k)) for k in members[0]} for s in setups]
+    for v in values:
+        member_dir = run_dir / member_name(v)
+        if member_dir.exists():
+            _refuse_overwrite(member_dir, -1, args.overwrite)
+    if not args.quiet:
+        print(
+            f"{len(setups)} members of {args.problem} in one vmapped call "
+            f"({setups[0].state.n_particles} particles each)",
+            flush=True,
+        )
+    result = run_batch(setups, values, run_dir)
+    print(summary_table(result.members))
+    print(
+        f"finished: {len(setups)} members in {result.wall_seconds:.1f} s "
+        f"({result.rebuilds} neighbour builds), summary in {result.summary}"
+    )
+    if not args.no_plot:
+        for member in result.members:
+            for path in plot_run(member.run_dir):
+                print(f"figure: {path}")
+    failed = [member_name(m.values) for m in result.members if not m.finished]
+    if failed:
+        raise SimulationError(
+            f"non-finite values in batch members {', '.join(failed)}; "
+            "their last good states are kept in their run directories"
+        )
     return 0
 
 

@@ -44,3 +44,39 @@ def test_run_and_plot(tmp_path, capsys):
     assert main(["plot", str(out)]) == 0
     assert (out / "sod.png").exists()
     assert "figure:" in capsys.readouterr().out
+
+
+def test_batch_writes_a_run_per_member_equal_to_single_runs(tmp_path, capsys):
+    """``--set eta=a,b`` runs both members in one vmapped call; each member's last
+    snapshot equals the same member run alone through the driver."""
+    import numpy as np
+
+    import jaxspmhd as jsm
+
+    out = tmp_path / "batch"
+    options = ["n=8", "dtype=float64", "relax_time=0", "n_outputs=2"]
+    argv = ["run", "roberts-flow", "--t-end", "0.004", "--out", str(out), "--quiet"]
+    for option in [*options, "eta=0.02,0.06"]:
+        argv += ["--set", option]
+    assert main([*argv, "--no-plot"]) == 0
+    summary = (out / "summary.csv").read_text().splitlines()
+    assert summary[0].startswith("eta,status,steps") and len(summary) == 3
+    for eta in (0.02, 0.06):
+        member = out / f"eta_{eta:g}"
+        snapshots = io.list_snapshots(member)
+        assert len(snapshots) == 3 and (member / "diagnostics.csv").exists()
+        state, _ = io.read_snapshot(snapshots[-1])
+        setup = jsm.build_setup(
+            "roberts-flow",
+            n=8,
+            dtype="float64",
+            relax_time=0.0,
+            n_outputs=2,
+            t_end=0.004,
+            eta=eta,
+        )
+        alone = jsm.run(setup, progress=False).state
+        assert int(state.step) == int(alone.step)
+        np.testing.assert_allclose(state.magnetic_field, alone.magnetic_field, rtol=1e-9)
+        np.testing.assert_allclose(state.position, alone.position, rtol=1e-12)
+    assert "summary in" in capsys.readouterr().out

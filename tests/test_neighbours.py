@@ -251,34 +251,71 @@ def test_validity_tracks_displacement_and_h_growth():
 
 
 def test_run_lists_keep_one_shape_after_settling():
-    """Every list of a run has one shape (the first is rebuilt with its lasting
-    flat-list length), so the step compiles once; K stays within one step of 4 above
-    the longest row, and each list holds every interacting pair."""
+    """Every list of a run (built on the host, or rebuilt inside a compiled chunk
+    through the callback) has one shape, so the chunk compiles once; K stays within one
+    step of 4 above the longest row, and each list holds every interacting pair."""
     from jaxspmhd import Run, build_setup
 
     setup = build_setup("orszag-tang", n=8, nz=0, dtype="float64")
     run = Run(setup, None, progress=False)
-    shapes, build = [], run.nbrs.build
+    shapes = []
+    build, search = run.nbrs.build, run.nbrs.search
 
-    def recording_build(state, t_stop=None):
-        nbr = build(state, t_stop)
+    def check(nbr, position, h):
         shapes.append((nbr.capacity, nbr.extra_capacity))
         # K follows the counts: the longest row rounded up to 4, plus at most a step.
         assert nbr.capacity <= int(np.ceil(int(nbr.required_capacity) / 4)) * 4 + 4
-        assert listed_pairs(nbr) >= brute_force_pairs(
-            np.asarray(run.nbrs.predict(state, t_stop))
-            if t_stop is not None
-            else np.asarray(state.position),
-            np.asarray(state.smoothing_length),
-            run.config.box,
-            SUPPORT,
+        pairs = brute_force_pairs(
+            np.asarray(position), np.asarray(h), run.config.box, SUPPORT
         )
+        assert listed_pairs(nbr) >= pairs
         return nbr
 
+    def recording_build(state, t_stop=None):
+        position = state.position if t_stop is None else run.nbrs.predict(state, t_stop)
+        return check(build(state, t_stop), position, state.smoothing_length)
+
+    def recording_search(position, h, capacity, extra_capacity):
+        return check(search(position, h, capacity, extra_capacity), position, h)
+
     start = run.steps(0)
-    run.nbrs.build = recording_build
+    run.nbrs.build, run.nbrs.search = recording_build, recording_search
     run.steps(4, start)
     assert len(shapes) >= 4 and len(set(shapes)) == 1, shapes
+
+
+def test_list_outgrowing_its_shapes_inside_a_chunk_is_rebuilt_on_the_host():
+    """A list rebuilt inside a compiled chunk that needs more room than its shapes
+    (rows exactly as long as the first list's longest, no flat list) stops the chunk
+    (LIST_OVERFLOW) before the step; the host builds it with grown shapes and the run
+    goes on, equal to the run that never overflowed."""
+    from jaxspmhd import Run, build_setup
+
+    setup = build_setup("orszag-tang", n=8, nz=0, dtype="float64")
+    free = Run(setup, None, progress=False)
+    start = free.steps(0)
+    reference = free.steps(12, start)
+
+    tight = Run(setup, None, progress=False)
+    first = tight.nbrs.build(start, float("inf"))
+    tight.nbrs.capacity = int(first.required_capacity)
+    tight.nbrs.extra_capacity = 0
+    host_shapes, build = [], tight.nbrs.build
+
+    def recording_build(state, t_stop=None):
+        nbr = build(state, t_stop)
+        host_shapes.append((nbr.capacity, nbr.extra_capacity))
+        return nbr
+
+    tight.nbrs.build = recording_build
+    result = tight.steps(12, start)
+    # the first list had no flat list; at least one later host build grew it
+    assert host_shapes[0] == (int(first.required_capacity), 0)
+    assert len(host_shapes) >= 2 and host_shapes[-1] != host_shapes[0], host_shapes
+    assert int(result.step) == int(reference.step)
+    for name in ("position", "velocity", "magnetic", "internal_energy"):
+        a, b = np.asarray(getattr(result, name)), np.asarray(getattr(reference, name))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max(), err_msg=name)
 
 
 def test_row_capacity_follows_the_counts_in_steps_of_four():

@@ -143,6 +143,46 @@ def test_gradient_equals_forward_mode_and_finite_differences(scheme):
         np.testing.assert_allclose(grad[i], fd, rtol=1e-4)
 
 
+def test_hydro_gradient_through_rebuilds_equals_finite_differences():
+    """A hydro run (sound wave 8^3, skin 0.01, the list rebuilt several times): the
+    derivative of the final kinetic energy in the viscosity alpha and in the initial
+    amplitude (a scale of the initial velocities: a derivative in the initial state),
+    reverse mode against forward mode and central differences."""
+    setup = jsm.build_setup(
+        "sound-wave", n=8, amplitude=0.05, skin=0.01, dtype="float64", t_end=0.1
+    )
+    capacities = Capacities.for_state(setup.config, setup.state)
+    dt = 2e-3
+
+    def energy(x):
+        state = setup.state.replace(velocity=x[1] * setup.state.velocity)
+        result = jsm.simulate(
+            setup.config,
+            setup.scheme,
+            state,
+            setup.params.replace(alpha=x[0]),
+            (20 * dt, 40 * dt),
+            capacities=capacities,
+            max_steps=21,
+            dt=dt,
+        )
+        return result.history["E_kin"][-1], result.flags.rebuilds
+
+    point = jnp.asarray([1.0, 1.0])
+    value, rebuilds = jax.jit(energy)(point)
+    assert int(rebuilds) >= 3
+    grad = jax.jit(jax.grad(lambda x: energy(x)[0]))(point)
+    forward = jax.jit(
+        jax.vmap(lambda t: jax.jvp(lambda x: energy(x)[0], (point,), (t,))[1])
+    )(jnp.eye(2))
+    np.testing.assert_allclose(grad, forward, rtol=1e-8)
+    for i in range(2):
+        shift = 1e-5 * jnp.eye(2)[i]
+        fd = (energy(point + shift)[0] - energy(point - shift)[0]) / 2e-5
+        np.testing.assert_allclose(grad[i], fd, rtol=1e-4)
+    assert grad[0] < 0 < grad[1]  # viscosity removes kinetic energy; a larger wave has more
+
+
 @pytest.mark.parametrize("search", ["jax", "callback"])
 def test_overflow_is_redone_and_equals_the_larger_capacity_run(search):
     setup, default = roberts()

@@ -1,7 +1,9 @@
 """Time integration, kept apart from the physics as diffrax keeps solvers apart from
 terms: :mod:`~jaxspmhd.integration.rates` (one evaluation of every rate and the timestep
 it allows), :mod:`~jaxspmhd.integration.kdk` (the kick-drift-kick step factory) and
-:mod:`~jaxspmhd.integration.loops` (loops over steps and their status) and
+:mod:`~jaxspmhd.integration.loops` (loops over steps on one list and their status),
+:mod:`~jaxspmhd.integration.rebuilds` (the step and loop that rebuild the list inside
+the compiled loop, which the driver and the traced run share) and
 :mod:`~jaxspmhd.integration.simulate` (a whole run as one pure function, neighbour
 updates included)."""
 
@@ -14,6 +16,7 @@ from jaxspmhd.integration.kdk import (
 )
 from jaxspmhd.integration.loops import (
     LIST_INVALID,
+    LIST_OVERFLOW,
     NOT_FINITE,
     REACHED_T_STOP,
     RUNNING,
@@ -51,6 +54,7 @@ __all__ = [
     "redo_until_fits",
     "simulate",
     "LIST_INVALID",
+    "LIST_OVERFLOW",
     "NOT_FINITE",
     "REACHED_T_STOP",
     "RUNNING",

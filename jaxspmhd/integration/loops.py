@@ -1,8 +1,10 @@
-"""Loops over steps: ``advance`` (a fixed-length ``lax.scan``, reverse-differentiable)
-and ``advance_while`` (a ``lax.while_loop`` that ends at the first step not taken, for
-the driver). A step the neighbour list does not cover, or one that gives a non-finite
-value, is not taken: the state is held and the returned :class:`Status` says why, and
-:func:`check_status` turns a status the caller cannot continue from into an error."""
+"""Loops over steps on one neighbour list: ``advance`` (a fixed-length ``lax.scan``,
+reverse-differentiable) and ``advance_while`` (a ``lax.while_loop`` that ends at the
+first step not taken); the driver's loop, which rebuilds the list inside it, is
+:func:`~jaxspmhd.integration.rebuilds.advance_rebuilding`. A step the neighbour list
+does not cover, or one that gives a non-finite value, is not taken: the state is held
+and the returned :class:`Status` says why, and :func:`check_status` turns a status
+the caller cannot continue from into an error."""
 
 from __future__ import annotations
 
@@ -24,13 +26,15 @@ class Status(enum.IntEnum):
     REACHED_T_STOP = 1
     LIST_INVALID = 2
     NOT_FINITE = 3
+    LIST_OVERFLOW = 4
 
 
-RUNNING, REACHED_T_STOP, LIST_INVALID, NOT_FINITE = (
+RUNNING, REACHED_T_STOP, LIST_INVALID, NOT_FINITE, LIST_OVERFLOW = (
     Status.RUNNING,
     Status.REACHED_T_STOP,
     Status.LIST_INVALID,
     Status.NOT_FINITE,
+    Status.LIST_OVERFLOW,
 )
 
 
@@ -47,6 +51,11 @@ def check_status(status, *, allow_running: bool = False) -> Status:
         )
     if value == Status.NOT_FINITE:
         raise SimulationError("the next step gives non-finite values (status NOT_FINITE)")
+    if value == Status.LIST_OVERFLOW:
+        raise SimulationError(
+            "a neighbour list rebuilt in the loop outgrew its capacities "
+            "(status LIST_OVERFLOW): rebuild it with larger ones and continue"
+        )
     if value == Status.RUNNING and not allow_running:
         raise SimulationError("the loop ended before its stop (status RUNNING)")
     return value
@@ -94,8 +103,8 @@ def advance(
     list does not cover, or at a non-finite value.
 
     Returns (state, status) with status one of RUNNING, REACHED_T_STOP, LIST_INVALID,
-    NOT_FINITE; the state is the last good one. Reverse-differentiable; the driver uses
-    :func:`advance_while`, which has the same results and skips the held iterations.
+    NOT_FINITE; the state is the last good one. Reverse-differentiable;
+    :func:`advance_while` has the same results and skips the held iterations.
     """
     step_stop = _no_step_limit(step_stop)
 

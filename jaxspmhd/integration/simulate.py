@@ -35,11 +35,11 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from jaxspmhd.core.box import Box
 from jaxspmhd.core.state import Config, Params, State
 from jaxspmhd.core.validation import SimulationError
-from jaxspmhd.integration.kdk import StepResult, drifted_positions, make_step
+from jaxspmhd.integration.kdk import make_step
 from jaxspmhd.integration.rates import initialise
+from jaxspmhd.integration.rebuilds import step_rebuilding
 from jaxspmhd.neighbours.callback import build_callback_list
 from jaxspmhd.neighbours.jax_cells import (
     CellGrid,
@@ -49,6 +49,7 @@ from jaxspmhd.neighbours.jax_cells import (
     cell_grid,
 )
 from jaxspmhd.neighbours.lists import build_neighbour_list, is_valid
+from jaxspmhd.schemes import MagneticScheme
 
 SEARCHES = ("jax", "callback")
 
@@ -207,14 +208,14 @@ def _chunks(max_steps: int) -> tuple[int, int]:
 
 def simulate(
     config: Config,
-    scheme,
+    scheme: MagneticScheme,
     state: State,
     params: Params,
-    output_times,
+    output_times: jax.Array | np.ndarray,
     *,
     capacities: Capacities,
     max_steps: int,
-    dt=None,
+    dt: float | jax.Array | None = None,
     observe: Callable[[State], Any] | None = None,
     checkpoint: bool = True,
     initialised: bool = False,
@@ -222,8 +223,8 @@ def simulate(
     """Run ``state`` to each of ``output_times`` (increasing, >= the state's time).
 
     Args:
-      config, scheme: the static configuration and magnetic scheme (as for
-        :func:`make_step`).
+      config: the static configuration.
+      scheme: the magnetic scheme (as for :func:`make_step`).
       state: the initial state (built by a problem; its rates are filled here unless
         ``initialised``).
       params: the physical parameters (any leaf may be traced: vmapped or
@@ -240,8 +241,6 @@ def simulate(
       :class:`Simulation` (final state, history, flags).
     """
     step = make_step(config, scheme)
-    box: Box = config.box
-    support = config.kernel.support
     output_times = jnp.asarray(output_times, dtype=state.position.dtype)
 
     nbr, report = _build(config, capacities, state.position, state.smoothing_length)
@@ -264,39 +263,13 @@ def simulate(
 
         def take(carry):
             state, nbr, flags = carry
-            x_new = drifted_positions(config, params, state, t_out)
-            refused = StepResult(state, jnp.asarray(False), jnp.asarray(True))
 
-            def attempt(c, _):
-                # Two attempts, one traced step: the first rebuilds only when the
-                # drifted positions leave the skin; the second, taken only when h grew
-                # past the skin within the step, rebuilds at the new h (which covers
-                # it) and takes the step again, as the driver does.
-                def go(c):
-                    nbr, flags, _, _, h_build, second = c
-                    fresh = is_valid(nbr, x_new, h_build, box, support) & ~second
+            def rebuild(flags, position, h):
+                new, report = _build(config, capacities, position, h)
+                return new, _merge(flags, report)
 
-                    def rebuild(args):
-                        nbr, flags = args
-                        new, report = _build(config, capacities, x_new, h_build)
-                        return new, _merge(flags, report)
-
-                    nbr, flags = lax.cond(fresh, lambda a: a, rebuild, (nbr, flags))
-                    result = step(state, params, nbr, t_out)
-                    # Only the list decides a second attempt: a predicate that depends
-                    # on batched values (finiteness does, under vmap over parameters)
-                    # would turn every cond into a select that takes both branches.
-                    done = result.list_valid
-                    h_next = jnp.maximum(
-                        result.state.smoothing_length, state.smoothing_length
-                    )
-                    return nbr, flags, result, done, h_next, jnp.asarray(True)
-
-                return lax.cond(c[3], lambda c: c, go, c), None
-
-            start = (nbr, flags, refused, jnp.asarray(False), state.smoothing_length)
-            (nbr, flags, result, _, _, _), _ = lax.scan(
-                attempt, (*start, jnp.asarray(False)), None, length=2
+            result, nbr, flags = step_rebuilding(
+                config, step, state, params, nbr, flags, t_out, rebuild
             )
             ok = result.finite & result.list_valid
             new_state = jax.tree_util.tree_map(
@@ -312,6 +285,10 @@ def simulate(
         # so the predicate stays unbatched when only the parameters are batched.
         return lax.cond(state.time < t_out, take, lambda c: c, carry)
 
+    if checkpoint:
+        # The chunk's backward pass keeps one state per step and the pair loops of one
+        # step at a time (recomputed), not the pair residuals of the whole chunk.
+        one_step = jax.checkpoint(one_step)
     n_chunks, per_chunk = _chunks(max_steps)
 
     def chunk(carry, t_out):

@@ -1,4 +1,8 @@
-"""The run loop: jitted chunks of steps between host-side neighbour builds and outputs.
+"""The run loop: compiled chunks of steps between outputs, on the integrator of the
+traced run (:func:`~jaxspmhd.integration.rebuilds.advance_rebuilding`): the neighbour
+list is rebuilt inside the chunk, by the host search through ``jax.pure_callback``,
+whenever a step leaves its skin; the host builds a list only at the start and when one
+outgrows its shapes.
 
 Writes the run directory (docs/formats.md) through :class:`~jaxspmhd.run.writer.RunWriter`,
 shows a progress bar (time, step, dt, particle updates per second), and on a non-finite
@@ -23,13 +27,15 @@ from jaxspmhd.core.state import State
 from jaxspmhd.core.validation import SimulationError, check_scheme, check_state
 from jaxspmhd.integration import (
     LIST_INVALID,
+    LIST_OVERFLOW,
     NOT_FINITE,
     REACHED_T_STOP,
-    advance_while,
     drifted_positions,
     initialise,
     make_step,
 )
+from jaxspmhd.integration.rebuilds import Chunk, advance_rebuilding
+from jaxspmhd.neighbours.callback import traced_host_list
 from jaxspmhd.neighbours.lists import NeighbourList
 from jaxspmhd.run.neighbour_manager import NeighbourManager, settle
 from jaxspmhd.run.setup import Setup
@@ -114,14 +120,39 @@ class Run:
         # The state is donated: the chunk of steps writes its result over the state it
         # started from (every field has the same shape), so a run holds one state, not
         # two. The loops below only pass states they own (see _own).
-        self._advance = jax.jit(
-            lambda s, p, n, t, k: advance_while(
-                self._step, s, p, n, t, self.chunk_steps, k
-            ),
-            donate_argnums=0,
-        )
+        self._advance = jax.jit(self._chunk, donate_argnums=0)
         self._init = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme_obj))
         self._index = 0
+
+    def _chunk(self, state: State, params, nbr: NeighbourList, t_stop, step_stop) -> Chunk:
+        """Up to ``chunk_steps`` steps to ``t_stop`` or step ``step_stop``, rebuilding
+        the list (with ``nbr``'s shapes) through the host search whenever a step leaves
+        its skin; aux counts those builds and flags a list that outgrew its shapes."""
+        capacity, extra_capacity = nbr.capacity, nbr.extra_capacity
+
+        def search(x, h, capacity, extra_capacity):
+            # looked up at each call, so the skin and the search stay the manager's
+            return self.nbrs.search(x, h, capacity, extra_capacity)
+
+        def rebuild(overflowed, position, h):
+            new = traced_host_list(
+                search, position, h, capacity=capacity, extra_capacity=extra_capacity
+            )
+            return new, overflowed | self.nbrs.overflowed(new)
+
+        return advance_rebuilding(
+            self.config,
+            self._step,
+            state,
+            params,
+            nbr,
+            jnp.asarray(False),
+            t_stop,
+            self.chunk_steps,
+            rebuild,
+            lambda overflowed: overflowed,
+            step_stop=step_stop,
+        )
 
     def parameters(self) -> dict:
         """Every option and parameter of the run (a snapshot's ``/Parameters``)."""
@@ -143,20 +174,21 @@ class Run:
         after_chunk: Callable[[State, int], None] | None = None,
     ) -> tuple[State, NeighbourList]:
         """Chunks of steps from ``state`` (owned, donated) until ``t_stop`` or step
-        ``step_stop``, on ``nbr`` (built here when None): a chunk that stops at a step
-        the list does not cover gets a new list (and a wider skin when not even its first
-        step fitted), a non-finite value stops the run. ``after_chunk(state, steps
+        ``step_stop``, on ``nbr`` (built here when None; the chunks rebuild it as the
+        steps need): a chunk that stops at a list that outgrew its shapes gets a host
+        build with new ones, one that stops at a step not even a rebuilt list covers a
+        wider skin, a non-finite value stops the run. ``after_chunk(state, steps
         taken)`` follows every chunk. Returns the state and the list in use."""
         target = jnp.asarray(t_stop, dtype=state.time.dtype)
         stop = jnp.asarray(min(step_stop, np.iinfo(np.int32).max), dtype=jnp.int32)
         if nbr is None:
             nbr = self.nbrs.build(state, target)
         while True:
-            before = int(state.step)
             # state is donated: only the returned one is valid after the call.
-            state, status = self._advance(state, self.params, nbr, target, stop)
-            status = int(status)
-            taken = int(state.step) - before
+            state, nbr, status, taken, _ = self._advance(
+                state, self.params, nbr, target, stop
+            )
+            status, taken = int(status), int(taken)
             if after_chunk is not None:
                 after_chunk(state, taken)
             if status == REACHED_T_STOP:
@@ -164,8 +196,9 @@ class Run:
             if status == NOT_FINITE:
                 self._fail(state, nbr)
             if status == LIST_INVALID:
-                if taken == 0:
-                    self.nbrs.widen_skin()
+                # h outgrew even a list rebuilt at the grown h within one step
+                self.nbrs.widen_skin()
+            if status in (LIST_INVALID, LIST_OVERFLOW):
                 nbr = self.nbrs.build(state, target)
 
     def execute(self, state: State | None = None, *, first_output: int = 0) -> RunResult:

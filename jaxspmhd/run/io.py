@@ -356,6 +356,11 @@ def write_json(path, payload: dict[str, Any]) -> None:
         tmp.write_text(json.dumps(payload, indent=2, sort_keys=True, default=str))
 
 
+def write_text(path, text: str) -> None:
+    with atomic_path(Path(path)) as tmp:
+        tmp.write_text(text)
+
+
 def snapshot_name(index: int) -> str:
     return f"snapshot_{index:04d}.hdf5"
 

@@ -55,16 +55,7 @@ class NeighbourManager:
             position = self.predict(state, t_stop)
 
         def search(capacity, extra_capacity):
-            return build_neighbour_list(
-                position,
-                state.smoothing_length,
-                self.config.box,
-                self.config.kernel.support,
-                self.skin,
-                capacity,
-                extra_capacity,
-                method=self.config.neighbour_search,
-            )
+            return self._search(position, state.smoothing_length, capacity, extra_capacity)
 
         while True:
             nbr = search(self.capacity, self.extra_capacity)
@@ -90,6 +81,37 @@ class NeighbourManager:
         self.builds += 1
         self.build_seconds += wallclock.perf_counter() - t0
         return nbr
+
+    def _search(self, position, smoothing_length, capacity, extra_capacity):
+        return build_neighbour_list(
+            position,
+            smoothing_length,
+            self.config.box,
+            self.config.kernel.support,
+            self.skin,
+            capacity,
+            extra_capacity,
+            method=self.config.neighbour_search,
+        )
+
+    def search(self, position, smoothing_length, capacity: int, extra_capacity: int):
+        """One host search with fixed shapes, counted in ``builds``: the list a compiled
+        chunk of the driver rebuilds through ``jax.pure_callback``
+        (:func:`~jaxspmhd.neighbours.callback.traced_host_list`) when its steps leave
+        the skin. The skin is read at each call, so a widened skin needs no
+        recompilation."""
+        t0 = wallclock.perf_counter()
+        nbr = self._search(position, smoothing_length, capacity, extra_capacity)
+        self.builds += 1
+        self.build_seconds += wallclock.perf_counter() - t0
+        return nbr
+
+    def overflowed(self, nbr: NeighbourList) -> jax.Array:
+        """Traced check of a list rebuilt inside a chunk: whether its spill outgrew the
+        flat list or passed half a pair per particle, where :meth:`build` would grow
+        the rows (the chunk then stops and the host builds with new shapes)."""
+        n = nbr.indices.shape[0]
+        return (nbr.extra_pairs > nbr.extra_capacity) | (nbr.extra_pairs > n // 2)
 
     def reset_shapes(self) -> None:
         """Let the next build choose the row and flat-list lengths afresh (after

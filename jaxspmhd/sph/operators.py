@@ -128,6 +128,11 @@ def pair_sum(
             (lambda t: jnp.sum(t, axis=-1), lambda t: jnp.max(t, axis=-1)),
         )
 
+    # Reverse mode keeps each chunk's inputs and recomputes its pair terms in the
+    # backward pass, so a loop holds the pair residuals of one chunk at a time, not of
+    # every pair (a no-op when nothing is differentiated; ``lax.map``'s scan already
+    # keeps the chunks apart, hence no CSE guard).
+    one_particle = jax.checkpoint(one_particle, prevent_cse=False)
     size = min(batch_size, n)
     total = lax.map(one_particle, (particles, position, indices), batch_size=size)
     if extra_rows is None or extra_rows.shape[0] == 0:
@@ -136,6 +141,7 @@ def pair_sum(
     # Pairs beyond the padded rows: each is a row of length one, reduced onto its
     # particle with segment sums (rows padded with id n are dropped; their padded
     # columns make the terms zero anyway).
+    @jax.checkpoint
     def one_pair(args):
         a, x_a, col = args
         return pair_terms(a, x_a, col[None])

@@ -11,11 +11,13 @@ field's (the reference :mod:`jaxspmhd.reference.roberts` gives the field's sigma
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxspmhd._runtime.precision import require
 from jaxspmhd.core.errors import InputError
 from jaxspmhd.integration.rates import initialise
 from jaxspmhd.integration.simulate import Capacities, simulate
@@ -30,17 +32,23 @@ def _setup(n: int, planar: bool, scheme: str, dtype: str):
     """The set-up, its capacities and its fixed step, built once per resolution."""
     key = (n, planar, scheme, dtype)
     if key not in _SETUPS:
-        setup = build_setup(
-            "roberts-flow",
-            n=n,
-            planar=planar,
-            scheme=scheme,
-            dtype=dtype,
-            relax_time=0.0,
-        )
-        capacities = Capacities.for_state(setup.config, setup.state, margin=1.0)
-        _SETUPS[key] = (setup, capacities, stable_step(setup))
+        # Concrete arrays even when first called inside a trace (jit of the study).
+        with jax.ensure_compile_time_eval():
+            _SETUPS[key] = _build(n, planar, scheme, dtype)
     return _SETUPS[key]
+
+
+def _build(n: int, planar: bool, scheme: str, dtype: str):
+    setup = build_setup(
+        "roberts-flow",
+        n=n,
+        planar=planar,
+        scheme=scheme,
+        dtype=dtype,
+        relax_time=0.0,
+    )
+    capacities = Capacities.for_state(setup.config, setup.state, margin=1.0)
+    return setup, capacities, stable_step(setup)
 
 
 def stable_step(setup, safety: float = 0.5) -> float:
@@ -149,3 +157,75 @@ def roberts_growth_rate(
         & ~flags.steps_exhausted
     )
     return jnp.where(fitted, slope, jnp.nan)
+
+
+class EtaFit(NamedTuple):
+    """Result of :func:`fit_eta`: the fitted eta, its growth rate, and per iteration
+    the eta tried, its rate and the loss."""
+
+    eta: float
+    rate: float
+    iterations: int
+    etas: list[float]
+    rates: list[float]
+    losses: list[float]
+
+
+def fit_eta(
+    target_rate: float,
+    eta0: float = 0.06,
+    *,
+    u0: float = 16 * math.pi,
+    iterations: int = 12,
+    tolerance: float = 1e-3,
+    max_change: float = 0.25,
+    **run,
+) -> EtaFit:
+    """The eta whose :func:`roberts_growth_rate` is ``target_rate``, by optax.
+
+    Minimises L(u) = ((sigma(e^u) - target) / target)^2 / 2 over u = log eta with
+    L-BFGS curvature (``optax.scale_by_lbfgs``; in one variable a secant method on dL/du)
+    and each update clipped to ``max_change`` in log eta, so a first step taken before
+    any curvature is known cannot leave the range where the run is stable. The
+    derivative comes from forward mode (``jax.jvp``: one parameter, one pass). Stops when
+    |sigma - target| <= ``tolerance`` |target| or after ``iterations`` evaluations.
+    ``run``: keyword arguments of :func:`roberts_growth_rate` (n, window, dt, ...).
+    """
+    import optax
+
+    target = float(target_rate)
+    if not math.isfinite(target) or target == 0.0:
+        raise InputError(f"fit_eta: target_rate must be finite and non-zero, got {target}")
+    if not eta0 > 0.0:
+        raise InputError(f"fit_eta: eta0 must be > 0, got {eta0}")
+
+    @jax.jit
+    def loss_and_grad(u):
+        def residual(u):
+            return (roberts_growth_rate(jnp.exp(u), u0, **run) - target) / target
+
+        r, dr = jax.jvp(residual, (u,), (jnp.ones_like(u),))
+        return 0.5 * r * r, r * dr, target * (1.0 + r)
+
+    optimiser = optax.chain(
+        optax.scale_by_lbfgs(), optax.scale(-1.0), optax.clip(max_change)
+    )
+    dtype = run.get("dtype", "float64")
+    require(dtype)
+    u = jnp.log(jnp.asarray(eta0, dtype))
+    opt_state = optimiser.init(u)
+    etas, rates, losses = [], [], []
+    for _ in range(int(iterations)):
+        loss, grad, rate = loss_and_grad(u)
+        etas.append(float(jnp.exp(u)))
+        rates.append(float(rate))
+        losses.append(float(loss))
+        if not math.isfinite(float(loss)):
+            raise InputError(
+                f"fit_eta: the run at eta = {etas[-1]:.4g} gave no growth rate"
+            )
+        if abs(rates[-1] - target) <= tolerance * abs(target):
+            break
+        updates, opt_state = optimiser.update(grad, opt_state, u)
+        u = optax.apply_updates(u, updates)
+    return EtaFit(etas[-1], rates[-1], len(etas), etas, rates, losses)

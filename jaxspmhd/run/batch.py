@@ -1,0 +1,256 @@
+"""Batches: the members of a parameter scan run in one vmapped :func:`simulate` call,
+each written to its own run directory, with a summary table beside them.
+
+The members share the configuration (the shapes of the compiled call) and differ in
+their physical parameters. When their initial states are equal too, the state enters
+the call unbatched; in kinematic runs the positions then stay unbatched through the
+whole run and every member uses the one neighbour list (one build per rebuild, not one
+per member).
+"""
+
+from __future__ import annotations
+
+import math
+import time as wallclock
+from pathlib import Path
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.errors import InputError, SimulationError
+from jaxspmhd.core.parameters import check_params
+from jaxspmhd.core.state import Params
+from jaxspmhd.core.validation import check_scheme, check_state
+from jaxspmhd.integration.simulate import Capacities, fits, grown, simulate
+from jaxspmhd.neighbours.lists import build_neighbour_list
+from jaxspmhd.run import io
+from jaxspmhd.run.setup import Setup
+from jaxspmhd.run.writer import RunWriter
+from jaxspmhd.schemes import HYDRO
+
+
+class BatchMember(NamedTuple):
+    """One member's outcome: its run directory, the values that define it, the steps
+    it took, whether it finished, and its diagnostics at the output times."""
+
+    run_dir: Path | None
+    values: dict[str, float]
+    steps: int
+    finished: bool
+    history: dict[str, np.ndarray]
+
+
+class BatchResult(NamedTuple):
+    members: list[BatchMember]
+    wall_seconds: float
+    rebuilds: int
+    summary: Path | None
+
+
+def member_name(values: dict[str, float]) -> str:
+    """A member's directory name from its values, e.g. ``eta_0.02``."""
+    return "_".join(f"{key}_{value:g}" for key, value in values.items())
+
+
+def _stack(trees):
+    return jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *trees)
+
+
+def _same(trees) -> bool:
+    first = jax.tree_util.tree_leaves(trees[0])
+    return all(
+        all(
+            np.array_equal(np.asarray(a), np.asarray(b))
+            for a, b in zip(first, leaves, strict=True)
+        )
+        for leaves in (jax.tree_util.tree_leaves(t) for t in trees[1:])
+    )
+
+
+def _first_step(setup: Setup, scheme) -> float:
+    """The adaptive dt of the settled initial state (sets the step budget)."""
+    from jaxspmhd.integration.rates import initialise
+
+    state, config = setup.state, setup.config
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
+    )
+    settled = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme))(
+        state, setup.params, nbr
+    )
+    return float(settled.dt)
+
+
+def growth_rate(times: np.ndarray, energy: np.ndarray) -> float:
+    """Least-squares slope of log ``energy`` against ``times`` (NaN where the energy is
+    not positive or fewer than two points)."""
+    ok = np.isfinite(energy) & (energy > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(times[ok], np.log(energy[ok]), 1)[0])
+
+
+def run_batch(
+    setups: list[Setup],
+    values: list[dict[str, float]],
+    out: Path | None,
+    *,
+    attempts: int = 4,
+) -> BatchResult:
+    """Run ``setups`` (members differing only in their physical parameters) in one
+    vmapped call and write ``out/<member_name>/`` per member (the layout of a single
+    run) and ``out/summary.csv``.
+
+    The call is redone with larger neighbour capacities, or a larger step budget per
+    output interval, until every member fits (at most ``attempts`` calls). A member that
+    meets a non-finite value keeps its snapshots up to the last output reached and its
+    last good state (``last_good.hdf5``); the others are written in full.
+    """
+    first = setups[0]
+    for i, setup in enumerate(setups[1:], start=1):
+        if setup.config != first.config or not np.array_equal(
+            setup.output_times, first.output_times
+        ):
+            raise InputError(
+                f"batch member {member_name(values[i])} differs from the first in an "
+                "option; only physical parameters may take a list of values"
+            )
+    scheme = first.scheme if first.scheme is not None else HYDRO
+    for setup in setups:
+        check_params(setup.params)
+        check_scheme(scheme, setup.params)
+        check_state(setup.state, setup.config)
+    shared_state = _same([s.state for s in setups])
+    state = first.state if shared_state else _stack([s.state for s in setups])
+    params: Params = _stack([s.params for s in setups])
+    times = np.asarray(first.output_times)
+    t0 = float(first.state.time)
+    output_times = times[times >= t0]
+    if output_times[0] > t0:
+        output_times = np.concatenate([[t0], output_times])
+    gap = float(np.max(np.diff(output_times))) if len(output_times) > 1 else 0.0
+    max_steps = int(math.ceil(2.0 * gap / min(_first_step(s, scheme) for s in setups))) + 8
+    capacities = Capacities.for_state(first.config, first.state)
+    config = first.config
+
+    def call(capacities, max_steps):
+        run = jax.vmap(
+            lambda state, params: simulate(
+                config,
+                scheme,
+                state,
+                params,
+                output_times,
+                capacities=capacities,
+                max_steps=max_steps,
+                observe=lambda s: s,
+            ),
+            in_axes=(None if shared_state else 0, 0),
+        )
+        return jax.jit(run)(state, params)
+
+    t_start = wallclock.perf_counter()
+    for _ in range(attempts):
+        result = call(capacities, max_steps)
+        flags = result.flags
+        if not fits(flags, capacities):
+            capacities = grown(flags, capacities, config, first.state)
+            continue
+        finished = ~np.asarray(flags.steps_exhausted) | np.asarray(flags.not_finite)
+        if not finished.all():
+            max_steps *= 2
+            continue
+        break
+    else:
+        raise SimulationError(
+            f"batch: the members did not fit in {attempts} calls (capacities "
+            f"{capacities.capacity} neighbours, {max_steps} steps per output interval)"
+        )
+    wall = wallclock.perf_counter() - t_start
+    if np.any(np.asarray(flags.list_invalid)):
+        raise SimulationError(
+            "batch: h grew past the neighbour skin within one step; raise --set skin=..."
+        )
+    members = [
+        _write_member(setups[i], scheme, values[i], out, result, i, output_times)
+        for i in range(len(setups))
+    ]
+    summary = _write_summary(out, members) if out is not None else None
+    return BatchResult(members, wall, int(np.max(np.asarray(flags.rebuilds))), summary)
+
+
+def _write_member(setup, scheme, values, out, result, i, output_times) -> BatchMember:
+    run_dir = None if out is None else Path(out) / member_name(values)
+    history = {k: np.asarray(v[i]) for k, v in result.history.items() if k != "observed"}
+    states = jax.tree_util.tree_map(lambda a: a[i], result.history["observed"])
+    failed = bool(np.asarray(result.flags.not_finite)[i])
+    reached = history["t"] >= np.asarray(output_times) * (1 - 1e-12)
+    steps = int(np.max(history["step"][reached])) - int(setup.state.step)
+    writer = RunWriter(setup, run_dir, scheme, chunk_steps=0)
+    if run_dir is not None:
+        writer.open(append=False)
+        try:
+            for k in range(len(output_times)):
+                state_k = jax.tree_util.tree_map(lambda a, k=k: a[k], states)
+                if not reached[k]:
+                    writer.snapshot(state_k, k - 1, name="last_good.hdf5")
+                    break
+                writer.snapshot(state_k, k)
+                writer.diagnostics(state_k)
+        finally:
+            writer.close()
+        status = "failed: non-finite values" if failed else "finished"
+        writer.run_json(None, status)
+    return BatchMember(run_dir, values, steps, not failed, history)
+
+
+def _write_summary(out: Path, members: list[BatchMember]) -> Path:
+    """summary.csv: one row per member: its values, status, steps, the final energies
+    and mean |B|, and the growth rate of E_mag over the output times."""
+    keys = list(members[0].values)
+    header = [*keys, "status", "steps", "t", "E_kin", "E_mag", "mean_B", "E_mag_rate"]
+    rows = []
+    for m in members:
+        h = m.history
+        last = -1
+        rows.append(
+            [
+                *(f"{m.values[k]:g}" for k in keys),
+                "finished" if m.finished else "failed",
+                str(m.steps),
+                *(
+                    f"{float(h[name][last]):.6g}"
+                    for name in ("t", "E_kin", "E_mag", "mean_B")
+                ),
+                f"{growth_rate(h['t'], h['E_mag']):.6g}",
+            ]
+        )
+    text = "\n".join(",".join(r) for r in [header, *rows]) + "\n"
+    path = Path(out) / "summary.csv"
+    io.write_text(path, text)
+    return path
+
+
+def summary_table(members: list[BatchMember]) -> str:
+    """The summary as aligned text for the terminal."""
+    keys = list(members[0].values)
+    header = [*keys, "status", "steps", "E_mag(t_end)", "E_mag rate"]
+    rows = [header] + [
+        [
+            *(f"{m.values[k]:g}" for k in keys),
+            "finished" if m.finished else "failed",
+            str(m.steps),
+            f"{float(m.history['E_mag'][-1]):.4g}",
+            f"{growth_rate(m.history['t'], m.history['E_mag']):.4g}",
+        ]
+        for m in members
+    ]
+    widths = [max(len(r[c]) for r in rows) for c in range(len(header))]
+    return "\n".join(
+        "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in rows
+    )
+
+
+__all__ = ["BatchMember", "BatchResult", "member_name", "run_batch", "summary_table"]
