@@ -14,7 +14,9 @@ float64, on the kinematic Roberts flow (``roberts-flow``, the vector potential):
 - ``gradient``: ``--steps`` fixed steps, forward only and d E_mag / d(eta, U0) by reverse
   mode (checkpointed), wall time after compilation and peak resident memory;
 - ``batch``: ``--members`` values of eta in one vmapped call against the same runs one
-  after another (one compiled function each way).
+  after another (one compiled function each way), the vmapped call with each member's
+  own loop (``jax.vmap``) and with one step sequence for all (``axis_name`` and
+  ``simulate(..., batch_axis=...)``), with every member's final E_mag for comparison.
 """
 
 from __future__ import annotations
@@ -128,7 +130,7 @@ def one_batch(n: int, members: int, steps: int) -> dict:
     caps = Capacities.for_state(setup.config, setup.state, margin=0.5)
     dt = stable_step(setup)
 
-    def energy(eta):
+    def energy(eta, batch_axis=None):
         result = jsm.simulate(
             setup.config,
             setup.scheme,
@@ -138,30 +140,30 @@ def one_batch(n: int, members: int, steps: int) -> dict:
             capacities=caps,
             max_steps=steps + 1,
             dt=dt,
+            batch_axis=batch_axis,
         )
         return result.history["E_mag"][-1], result.flags.rebuilds
 
     etas = jnp.linspace(0.02, 0.06, members)
     single = jax.jit(energy)
-    batched = jax.jit(jax.vmap(energy))
+    independent = jax.jit(jax.vmap(energy))
+    shared = jax.jit(jax.vmap(lambda eta: energy(eta, "members"), axis_name="members"))
     jax.block_until_ready(single(etas[0]))
-    jax.block_until_ready(batched(etas))
     t0 = time.perf_counter()
     for eta in etas:
         jax.block_until_ready(single(eta))
     sequential = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    _, rebuilds = jax.block_until_ready(batched(etas))
-    vmapped = time.perf_counter() - t0
-    return {
-        "n": n,
-        "members": members,
-        "steps": steps,
-        "sequential_seconds": sequential,
-        "vmapped_seconds": vmapped,
-        "speedup": sequential / vmapped,
-        "rebuilds_per_member": [int(r) for r in rebuilds],
-    }
+    row = {"n": n, "members": members, "steps": steps, "sequential_seconds": sequential}
+    for name, batched in (("vmapped", independent), ("vmapped_one_sequence", shared)):
+        energies, rebuilds = jax.block_until_ready(batched(etas))
+        t0 = time.perf_counter()
+        jax.block_until_ready(batched(etas))
+        row[f"{name}_seconds"] = time.perf_counter() - t0
+        row[f"{name}_speedup"] = sequential / row[f"{name}_seconds"]
+        row[f"{name}_rebuilds"] = [int(r) for r in rebuilds]
+        row[f"{name}_E_mag"] = [float(e) for e in energies]
+    row["single_E_mag"] = [float(single(eta)[0]) for eta in etas]
+    return row
 
 
 def main(argv=None) -> int:

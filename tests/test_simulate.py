@@ -32,7 +32,9 @@ def roberts(scheme="vector-potential"):
     return _SETUPS[scheme]
 
 
-def run_roberts(params, scheme="vector-potential", capacities=None, checkpoint=True):
+def run_roberts(
+    params, scheme="vector-potential", capacities=None, checkpoint=True, batch_axis=None
+):
     setup, default = roberts(scheme)
     return jsm.simulate(
         setup.config,
@@ -44,6 +46,7 @@ def run_roberts(params, scheme="vector-potential", capacities=None, checkpoint=T
         max_steps=16,
         dt=DT,
         checkpoint=checkpoint,
+        batch_axis=batch_axis,
     )
 
 
@@ -117,6 +120,37 @@ def test_vmap_over_parameters_equals_separate_runs():
         single = history(eta)
         np.testing.assert_allclose(batch["E_mag"][i], single["E_mag"], rtol=1e-12)
         np.testing.assert_allclose(batch["mean_B"][i], single["mean_B"], rtol=1e-12)
+
+
+def test_batch_with_one_step_sequence_shares_its_list_builds(monkeypatch):
+    """vmap with ``batch_axis``: the members (eta only differs; kinematic) keep one
+    list, so the host search runs as often as for one run, not once per member, and
+    each member equals its separate run to round-off."""
+    from jaxspmhd.neighbours import callback
+
+    calls = []
+    search = callback.build_neighbour_list
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return search(*args, **kwargs)
+
+    monkeypatch.setattr(callback, "build_neighbour_list", counting)
+    setup, _ = roberts()
+
+    def history(eta, axis=None):
+        return run_roberts(setup.params.replace(eta=eta), batch_axis=axis).history
+
+    etas = jnp.asarray([0.02, 0.04, 0.06])
+    batched = jax.jit(jax.vmap(lambda e: history(e, "members"), axis_name="members"))
+    batch = jax.block_until_ready(batched(etas))
+    batch_calls = len(calls)
+    single = jax.jit(history)
+    for i, eta in enumerate(etas):
+        del calls[:]
+        one = jax.block_until_ready(single(eta))
+        np.testing.assert_allclose(batch["E_mag"][i], one["E_mag"], rtol=1e-12)
+    assert batch_calls == len(calls) > 2, (batch_calls, len(calls))
 
 
 @pytest.mark.parametrize(

@@ -219,6 +219,7 @@ def simulate(
     observe: Callable[[State], Any] | None = None,
     checkpoint: bool = True,
     initialised: bool = False,
+    batch_axis: str | None = None,
 ) -> Simulation:
     """Run ``state`` to each of ``output_times`` (increasing, >= the state's time).
 
@@ -237,6 +238,14 @@ def simulate(
         or a fixed step (scalar, may be traced).
       observe: optional ``observe(state) -> pytree`` recorded at each output time.
       checkpoint: recompute the steps in reverse mode instead of storing them.
+      initialised: the state's rates and dt are already filled (no settling).
+      batch_axis: the ``axis_name`` of an enclosing ``jax.vmap`` whose members take
+        one step sequence: each step's dt is the smallest of the members'
+        (``lax.pmin``), and a member that meets a non-finite value is flagged but not
+        held. What the batched parameters do not change then stays one value for all
+        members — a kinematic run's positions, h and so its neighbour list, its time
+        and every loop predicate — so the members share their list builds and no
+        ``lax.cond`` turns into a select of both branches.
     Returns:
       :class:`Simulation` (final state, history, flags).
     """
@@ -256,7 +265,7 @@ def simulate(
     flags = _merge(flags, report)
     if not initialised:
         state, nbr, flags = _settle(config, scheme, params, state, nbr, flags, capacities)
-    state = _set_dt(state, dt)
+    state = _set_dt(state, dt, batch_axis)
 
     def one_step(carry, t_out):
         state, nbr, flags = carry
@@ -271,9 +280,15 @@ def simulate(
             result, nbr, flags = step_rebuilding(
                 config, step, state, params, nbr, flags, t_out, rebuild
             )
-            ok = result.finite & result.list_valid
+            # A batch with one step sequence holds a step only for the list, which
+            # all members share; its members' failures are flags.
+            ok = result.list_valid
+            if batch_axis is None:
+                ok = ok & result.finite
             new_state = jax.tree_util.tree_map(
-                lambda a, b: jnp.where(ok, a, b), _set_dt(result.state, dt), state
+                lambda a, b: jnp.where(ok, a, b),
+                _set_dt(result.state, dt, batch_axis),
+                state,
             )
             flags = flags._replace(
                 list_invalid=flags.list_invalid | ~result.list_valid,
@@ -347,10 +362,18 @@ def _settle(config, scheme, params, state, nbr, flags, capacities, rounds: int =
     return new, nbr, flags._replace(list_invalid=flags.list_invalid | ~done)
 
 
-def _set_dt(state: State, dt) -> State:
-    if dt is None:
-        return state.replace(dt=lax.stop_gradient(state.dt))
-    return state.replace(dt=jnp.asarray(dt, state.dt.dtype) + 0.0 * state.dt)
+def _set_dt(state: State, dt, batch_axis: str | None = None) -> State:
+    """The state with the step the run takes next: its adaptive dt (held constant
+    under differentiation) or the fixed ``dt``; over a ``batch_axis``, the smallest of
+    the members' finite steps."""
+    if dt is not None:
+        # not derived from the state's own dt, which depends on the parameters: a
+        # fixed step stays one value for all members of a batch
+        return state.replace(dt=jnp.broadcast_to(jnp.asarray(dt, state.dt.dtype), ()))
+    step = lax.stop_gradient(state.dt)
+    if batch_axis is not None:
+        step = lax.pmin(jnp.where(jnp.isfinite(step), step, jnp.inf), batch_axis)
+    return state.replace(dt=step)
 
 
 def fits(flags: RunFlags, capacities: Capacities) -> bool:

@@ -2,10 +2,13 @@
 each written to its own run directory, with a summary table beside them.
 
 The members share the configuration (the shapes of the compiled call) and differ in
-their physical parameters. When their initial states are equal too, the state enters
-the call unbatched; in kinematic runs the positions then stay unbatched through the
-whole run and every member uses the one neighbour list (one build per rebuild, not one
-per member).
+their physical parameters. Only the parameters (and initial fields) that differ enter
+the call batched, and the members take one step sequence (``simulate(...,
+batch_axis=...)``: each dt the smallest of the members'). In kinematic runs the
+positions, h and time then stay one value through the whole run, every member uses the
+one neighbour list (one build per rebuild, not one per member) and only the magnetic
+field carries the batch. A member that meets a non-finite value is flagged and keeps
+its snapshots up to its last finite output, which is also its ``last_good.hdf5``.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import numpy as np
 
 from jaxspmhd.core.errors import InputError, SimulationError
 from jaxspmhd.core.parameters import check_params
-from jaxspmhd.core.state import Params
 from jaxspmhd.core.validation import check_scheme, check_state
 from jaxspmhd.integration.simulate import Capacities, fits, grown, simulate
 from jaxspmhd.neighbours.lists import build_neighbour_list
@@ -54,19 +56,25 @@ def member_name(values: dict[str, float]) -> str:
     return "_".join(f"{key}_{value:g}" for key, value in values.items())
 
 
-def _stack(trees):
-    return jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *trees)
-
-
-def _same(trees) -> bool:
-    first = jax.tree_util.tree_leaves(trees[0])
-    return all(
-        all(
-            np.array_equal(np.asarray(a), np.asarray(b))
-            for a, b in zip(first, leaves, strict=True)
-        )
-        for leaves in (jax.tree_util.tree_leaves(t) for t in trees[1:])
-    )
+def _stack_differing(trees):
+    """(tree, in_axes): the leaves that differ between ``trees`` stacked on a leading
+    axis (in_axes 0), those equal in all kept once (in_axes None), so what the members
+    share stays one value under ``jax.vmap``. All leaves are stacked when none differ
+    (a vmap needs one batched input)."""
+    leaves = [jax.tree_util.tree_leaves(t) for t in trees]
+    treedef = jax.tree_util.tree_structure(trees[0])
+    differs = [
+        not all(np.array_equal(np.asarray(first), np.asarray(other[k])) for other in leaves)
+        for k, first in enumerate(leaves[0])
+    ]
+    if not any(differs):
+        differs = [True] * len(differs)
+    out = [
+        jnp.stack([member[k] for member in leaves]) if d else leaves[0][k]
+        for k, d in enumerate(differs)
+    ]
+    axes = [0 if d else None for d in differs]
+    return treedef.unflatten(out), treedef.unflatten(axes)
 
 
 def _first_step(setup: Setup, scheme) -> float:
@@ -122,9 +130,8 @@ def run_batch(
         check_params(setup.params)
         check_scheme(scheme, setup.params)
         check_state(setup.state, setup.config)
-    shared_state = _same([s.state for s in setups])
-    state = first.state if shared_state else _stack([s.state for s in setups])
-    params: Params = _stack([s.params for s in setups])
+    state, state_axes = _stack_differing([s.state for s in setups])
+    params, param_axes = _stack_differing([s.params for s in setups])
     times = np.asarray(first.output_times)
     t0 = float(first.state.time)
     output_times = times[times >= t0]
@@ -146,8 +153,10 @@ def run_batch(
                 capacities=capacities,
                 max_steps=max_steps,
                 observe=lambda s: s,
+                batch_axis="members",
             ),
-            in_axes=(None if shared_state else 0, 0),
+            in_axes=(state_axes, param_axes),
+            axis_name="members",
         )
         return jax.jit(run)(state, params)
 
@@ -186,7 +195,17 @@ def _write_member(setup, scheme, values, out, result, i, output_times) -> BatchM
     history = {k: np.asarray(v[i]) for k, v in result.history.items() if k != "observed"}
     states = jax.tree_util.tree_map(lambda a: a[i], result.history["observed"])
     failed = bool(np.asarray(result.flags.not_finite)[i])
-    reached = history["t"] >= np.asarray(output_times) * (1 - 1e-12)
+    finite = np.all(
+        [
+            np.isfinite(np.asarray(leaf).reshape(len(output_times), -1)).all(axis=1)
+            for leaf in jax.tree_util.tree_leaves(states)
+            if np.issubdtype(np.asarray(leaf).dtype, np.floating)
+        ],
+        axis=0,
+    )
+    reached = np.logical_and.accumulate(
+        (history["t"] >= np.asarray(output_times) * (1 - 1e-12)) & finite
+    )
     steps = int(np.max(history["step"][reached])) - int(setup.state.step)
     writer = RunWriter(setup, run_dir, scheme, chunk_steps=0)
     if run_dir is not None:
@@ -195,7 +214,9 @@ def _write_member(setup, scheme, values, out, result, i, output_times) -> BatchM
             for k in range(len(output_times)):
                 state_k = jax.tree_util.tree_map(lambda a, k=k: a[k], states)
                 if not reached[k]:
-                    writer.snapshot(state_k, k - 1, name="last_good.hdf5")
+                    if k > 0:  # the last finite output, numbered as it
+                        last = jax.tree_util.tree_map(lambda a, k=k: a[k - 1], states)
+                        writer.snapshot(last, k - 1, name="last_good.hdf5")
                     break
                 writer.snapshot(state_k, k)
                 writer.diagnostics(state_k)

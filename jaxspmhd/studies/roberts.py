@@ -81,6 +81,7 @@ def roberts_history(
     points: int = 16,
     dt: float | None = None,
     dtype: str = "float64",
+    batch_axis: str | None = None,
 ):
     """The run of :func:`roberts_growth_rate`: (times, E_B at those times, flags),
     the times ``points`` equal steps over ``window`` (t = 0 is the seeding)."""
@@ -105,6 +106,7 @@ def roberts_history(
         capacities=capacities,
         max_steps=max_steps,
         dt=step,
+        batch_axis=batch_axis,
     )
     return result.history["t"], result.history["E_mag"], result.flags
 
@@ -120,6 +122,7 @@ def roberts_growth_rate(
     points: int = 16,
     dt: float | None = None,
     dtype: str = "float64",
+    batch_axis: str | None = None,
 ):
     """Exponential growth rate of the magnetic energy of the kinematic Roberts flow.
 
@@ -131,7 +134,9 @@ def roberts_growth_rate(
     Differentiable in ``eta`` and ``u0`` (reverse and forward mode) and vmappable over
     them. Neighbour capacities are fixed at twice the initial counts (the flow bunches
     the particles); a run that needed more returns NaN rather than a wrong rate (check
-    with :func:`roberts_history`'s flags).
+    with :func:`roberts_history`'s flags). Under ``jax.vmap(..., axis_name=name)``
+    pass ``batch_axis=name``: the members then share their neighbour list and loop
+    predicates (:func:`~jaxspmhd.integration.simulate.simulate`).
     """
     times, energy, flags = roberts_history(
         eta,
@@ -143,6 +148,7 @@ def roberts_growth_rate(
         points=points,
         dt=dt,
         dtype=dtype,
+        batch_axis=batch_axis,
     )
     _, capacities, _ = _setup(int(n), bool(planar), scheme, dtype)
     log_e = jnp.log(energy)
