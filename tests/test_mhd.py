@@ -94,7 +94,10 @@ def test_curl_of_analytic_vector_potential_with_linear_part():
     assert np.max(np.abs(b[:, 1:])) < 1e-12
 
 
-@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+@pytest.mark.parametrize(
+    "scheme",
+    ["vector-potential", pytest.param("direct-induction", marks=pytest.mark.slow)],
+)
 def test_brio_wu_runs_both_schemes(scheme):
     setup = build_setup("brio-wu", n=16, t_end=0.02, n_outputs=1, scheme=scheme)
     result = Run(setup, None, progress=False).execute()
@@ -108,6 +111,7 @@ def test_brio_wu_runs_both_schemes(scheme):
     assert np.all(np.isfinite(b))
 
 
+@pytest.mark.slow
 def test_grad_wrt_eta_matches_finite_differences():
     setup = build_setup("sound-wave", n=8, amplitude=0.0, dtype="float64", alpha=1.0)
     x = np.asarray(setup.state.position)

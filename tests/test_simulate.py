@@ -217,7 +217,9 @@ def test_hydro_gradient_through_rebuilds_equals_finite_differences():
     assert grad[0] < 0 < grad[1]  # viscosity removes kinetic energy; a larger wave has more
 
 
-@pytest.mark.parametrize("search", ["jax", "callback"])
+@pytest.mark.parametrize(
+    "search", [pytest.param("jax", marks=pytest.mark.slow), "callback"]
+)
 def test_overflow_is_redone_and_equals_the_larger_capacity_run(search):
     setup, default = roberts()
     capacities = dataclasses.replace(default, search=search)
