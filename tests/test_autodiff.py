@@ -78,8 +78,8 @@ def test_vmap_over_parameters_equals_separate_runs(wave_problem):
 
 
 @pytest.mark.parametrize("limit", ["t_stop", "step_stop", "list"])
-def test_driver_while_loop_equals_differentiable_scan(limit):
-    """advance_while (the driver's forward loop) stops where advance (lax.scan) stops,
+def test_while_loop_equals_differentiable_scan(limit):
+    """advance_while (the forward loop on one list) stops where advance (lax.scan) stops,
     with the same state to the bit and the same status, for each way a chunk ends."""
     from jaxspmhd.integration import advance_while
 

@@ -41,16 +41,14 @@ def step_rebuilding(
     aux,
     t_stop,
     rebuild: Rebuild,
-    *,
-    retry: bool = True,
 ) -> tuple[StepResult, NeighbourList, Any]:
     """One ``step`` from ``state`` to at most ``t_stop``, the list rebuilt first when the
     step's drifted positions (:func:`drifted_positions`) leave its skin with today's h.
 
-    With ``retry``, a step refused because h grew past the skin within it is taken
-    again on a list rebuilt at the larger h (which covers it), as one traced step;
-    without, the refusal is returned (``list_valid`` False) for the caller to rebuild.
-    Returns (the step's result, the list it used, ``aux``)."""
+    A step refused because h grew past the skin within it is taken again on a list
+    rebuilt at the larger h (which covers it), as one traced step; a refusal even then
+    is returned (``list_valid`` False). Returns (the step's result, the list it used,
+    ``aux``)."""
     box, support = config.box, config.kernel.support
     x_new = drifted_positions(config, params, state, t_stop)
 
@@ -66,20 +64,18 @@ def step_rebuilding(
         return step(state, params, nbr, t_stop), nbr, aux
 
     result, nbr, aux = attempt(nbr, aux, state.smoothing_length, jnp.asarray(False))
-    if retry:
-        # Only the list decides a second attempt: a predicate that depends on batched
-        # values (finiteness does, under vmap over parameters) would turn the cond into
-        # a select that takes both branches.
-        h_grown = jnp.maximum(result.state.smoothing_length, state.smoothing_length)
-        result, nbr, aux = lax.cond(
-            result.list_valid,
-            lambda r, n, a: (r, n, a),
-            lambda r, n, a: attempt(n, a, h_grown, jnp.asarray(True)),
-            result,
-            nbr,
-            aux,
-        )
-    return result, nbr, aux
+    # Only the list decides a second attempt: a predicate that depends on batched
+    # values (finiteness does, under vmap over parameters) would turn the cond into a
+    # select that takes both branches.
+    h_grown = jnp.maximum(result.state.smoothing_length, state.smoothing_length)
+    return lax.cond(
+        result.list_valid,
+        lambda r, n, a: (r, n, a),
+        lambda r, n, a: attempt(n, a, h_grown, jnp.asarray(True)),
+        result,
+        nbr,
+        aux,
+    )
 
 
 class Chunk(NamedTuple):
@@ -107,7 +103,6 @@ def advance_rebuilding(
     overflowed: Callable[[Any], jax.Array],
     *,
     step_stop=None,
-    retry: bool = True,
 ) -> Chunk:
     """Steps of :func:`step_rebuilding` under ``lax.while_loop`` until ``t_stop``, step
     ``step_stop`` or ``max_steps`` steps (may be traced), or the first step not taken:
@@ -133,7 +128,6 @@ def advance_rebuilding(
             chunk.aux,
             t_stop,
             rebuild,
-            retry=retry,
         )
         status = jnp.select(
             [overflowed(aux), ~result.finite, ~result.list_valid, done(result.state)],

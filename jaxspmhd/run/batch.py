@@ -26,9 +26,8 @@ from jaxspmhd.core.errors import InputError, SimulationError
 from jaxspmhd.core.parameters import check_params
 from jaxspmhd.core.validation import check_scheme, check_state
 from jaxspmhd.integration.simulate import Capacities, fits, grown, simulate
-from jaxspmhd.neighbours.lists import build_neighbour_list
 from jaxspmhd.run import io
-from jaxspmhd.run.setup import Setup
+from jaxspmhd.run.setup import Setup, settled_dt
 from jaxspmhd.run.writer import RunWriter
 from jaxspmhd.schemes import HYDRO
 
@@ -75,20 +74,6 @@ def _stack_differing(trees):
     ]
     axes = [0 if d else None for d in differs]
     return treedef.unflatten(out), treedef.unflatten(axes)
-
-
-def _first_step(setup: Setup, scheme) -> float:
-    """The adaptive dt of the settled initial state (sets the step budget)."""
-    from jaxspmhd.integration.rates import initialise
-
-    state, config = setup.state, setup.config
-    nbr = build_neighbour_list(
-        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
-    )
-    settled = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme))(
-        state, setup.params, nbr
-    )
-    return float(settled.dt)
 
 
 def growth_rate(times: np.ndarray, energy: np.ndarray) -> float:
@@ -138,7 +123,7 @@ def run_batch(
     if output_times[0] > t0:
         output_times = np.concatenate([[t0], output_times])
     gap = float(np.max(np.diff(output_times))) if len(output_times) > 1 else 0.0
-    max_steps = int(math.ceil(2.0 * gap / min(_first_step(s, scheme) for s in setups))) + 8
+    max_steps = int(math.ceil(2.0 * gap / min(settled_dt(s) for s in setups))) + 8
     capacities = Capacities.for_state(first.config, first.state)
     config = first.config
 
@@ -235,14 +220,13 @@ def _write_summary(out: Path, members: list[BatchMember]) -> Path:
     rows = []
     for m in members:
         h = m.history
-        last = -1
         rows.append(
             [
                 *(f"{m.values[k]:g}" for k in keys),
                 "finished" if m.finished else "failed",
                 str(m.steps),
                 *(
-                    f"{float(h[name][last]):.6g}"
+                    f"{float(h[name][-1]):.6g}"
                     for name in ("t", "E_kin", "E_mag", "mean_B")
                 ),
                 f"{growth_rate(h['t'], h['E_mag']):.6g}",

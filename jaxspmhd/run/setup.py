@@ -7,9 +7,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import jax
 import numpy as np
 
 from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.integration.rates import initialise
+from jaxspmhd.neighbours.lists import build_neighbour_list
+from jaxspmhd.schemes import HYDRO
 
 
 @dataclass(frozen=True)
@@ -30,3 +34,19 @@ class Setup:
     linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     scheme: Any = None
     problem: str = "custom"
+
+
+def settled_dt(setup: Setup) -> float:
+    """The adaptive dt of the set-up's initial state once its h is solved and its rates
+    filled (on a list built at the initial h with the configuration's skin): the first
+    step a run from it takes."""
+    state, config = setup.state, setup.config
+    scheme = setup.scheme if setup.scheme is not None else HYDRO
+    support = config.kernel.support
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, support, config.skin
+    )
+    settled = jax.jit(lambda s, p, n: initialise(config, p, s, n, scheme))(
+        state, setup.params, nbr
+    )
+    return float(settled.dt)

@@ -19,10 +19,9 @@ import numpy as np
 
 from jaxspmhd._runtime.precision import require
 from jaxspmhd.core.errors import InputError
-from jaxspmhd.integration.rates import initialise
 from jaxspmhd.integration.simulate import Capacities, simulate
-from jaxspmhd.neighbours.lists import build_neighbour_list
 from jaxspmhd.problems import build_setup
+from jaxspmhd.run.setup import settled_dt
 
 DEFAULT_WINDOW = (0.05, 0.2)
 _SETUPS: dict = {}
@@ -56,18 +55,7 @@ def stable_step(setup, safety: float = 0.5) -> float:
     eta = 0.04): a fixed dt that stays stable for U0 up to about twice the default.
     The signal speed in kinematic mode is c_s + beta max(-v_ab . r_hat, 0), so it
     grows with U0."""
-    state = setup.state
-    nbr = build_neighbour_list(
-        state.position,
-        state.smoothing_length,
-        setup.config.box,
-        setup.config.kernel.support,
-        setup.config.skin,
-    )
-    settled = jax.jit(lambda s, p, nb: initialise(setup.config, p, s, nb, setup.scheme))(
-        state, setup.params, nbr
-    )
-    return safety * float(settled.dt)
+    return safety * settled_dt(setup)
 
 
 def roberts_history(
