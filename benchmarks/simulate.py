@@ -6,7 +6,8 @@ cost and memory of reverse-mode gradients, and vmapped batches.
     python -m benchmarks.simulate batch --n 16 --members 8 --steps 200
 
 Each measurement runs in a fresh process (its peak resident memory is its own), in
-float64, on the kinematic Roberts flow (``roberts-flow``, the vector potential):
+float64, on the kinematic Roberts flow (``roberts-flow``, the vector potential, the
+particles moving along the flow so that lists are rebuilt as in a dynamic run):
 
 - ``search``: one list build inside a jitted function at n^3 particles, the JAX cell
   list against the host numba search through ``jax.pure_callback`` (median of
@@ -48,7 +49,10 @@ def _timed(fn, *args, repeats=3):
 def _setup(n):
     import jaxspmhd as jsm
 
-    return jsm.build_setup("roberts-flow", n=n, dtype="float64", relax_time=0.0)
+    # The particles move along the flow, so the runs rebuild their lists.
+    return jsm.build_setup(
+        "roberts-flow", n=n, dtype="float64", relax_time=0.0, particles="flow"
+    )
 
 
 def one_search(n: int, repeats: int) -> dict:

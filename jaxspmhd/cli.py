@@ -169,8 +169,20 @@ def _run_batch(args, overrides, members, run_dir: Path) -> int:
 
 def cmd_plot(args) -> int:
     from jaxspmhd.plotting.figures import plot_run
+    from jaxspmhd.plotting.history import compare_runs
 
-    for path in plot_run(args.run_dir):
+    if args.compare:
+        dirs = [*args.run_dirs, *args.compare]
+        if len(dirs) < 2:
+            raise InputError("plot --compare needs at least two run directories")
+        try:
+            print(f"figure: {compare_runs(dirs, args.out)}")
+        except (FileNotFoundError, ValueError) as err:
+            raise InputError(str(err)) from None
+        return 0
+    if len(args.run_dirs) != 1:
+        raise InputError("plot takes one run directory (several with --compare)")
+    for path in plot_run(args.run_dirs[0]):
         print(f"figure: {path}")
     return 0
 
@@ -207,7 +219,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plot", action="store_true", help="skip the figures")
     run.set_defaults(func=cmd_run)
     plot = sub.add_parser("plot", help="figures from a run directory")
-    plot.add_argument("run_dir")
+    plot.add_argument("run_dirs", nargs="*", metavar="DIR")
+    plot.add_argument(
+        "--compare",
+        nargs="+",
+        metavar="DIR",
+        help="overlay the diagnostics of these runs (with any DIR before) in one figure",
+    )
+    plot.add_argument("--out", help="the --compare figure's path")
     plot.set_defaults(func=cmd_plot)
     return parser
 

@@ -1,30 +1,100 @@
-"""Figures show data: each problem's figure has points in every panel."""
+"""Figures show data: maps are SPH interpolations that reproduce the field they sample,
+problem figures fill every panel, and ``plot --compare`` overlays runs."""
 
 import numpy as np
 import pytest
 
 from jaxspmhd import build_setup, write_snapshot
+from jaxspmhd.cli import main
 from jaxspmhd.plotting.figures import load_for_plot
+from jaxspmhd.plotting.history import RunHistory
+from jaxspmhd.plotting.maps import slice_map
 from jaxspmhd.plotting.problems import FIGURES
 
 
-@pytest.mark.parametrize(
-    "problem, options",
-    [("orszag-tang", {"n": 8, "nz": 6}), ("orszag-tang", {"n": 8, "nz": 0})],
-)
-def test_problem_figure_has_points_in_every_panel(problem, options, tmp_path):
-    setup = build_setup(problem, **options)
-    path = write_snapshot(
-        tmp_path / "snap.hdf5",
-        setup.state,
+def snapshot_of(setup, path, jitter=0.0):
+    """The set-up's state as a snapshot dict, its particles moved off the lattice by
+    up to ``jitter`` spacings (uniform random, wrapped)."""
+    state = setup.state
+    if jitter:
+        x = np.asarray(state.position)
+        spacing = float(np.asarray(state.smoothing_length)[0]) / setup.config.h_fact
+        moved = x + jitter * spacing * np.random.default_rng(0).uniform(-1, 1, x.shape)
+        lower = np.asarray(setup.config.box.lower)
+        size = np.asarray(setup.config.box.size)
+        state = state.replace(position=lower + np.mod(moved - lower, size))
+    write_snapshot(
+        path,
+        state,
         setup.config,
         scheme=setup.scheme.name,
-        pressure=np.ones(setup.state.n_particles),
-        parameters={"problem": problem, "scheme": setup.scheme.name},
+        pressure=np.ones(state.n_particles),
+        parameters={
+            "problem": setup.problem,
+            "scheme": setup.scheme.name,
+            "kernel": "cubic",
+        },
     )
-    figure = FIGURES[problem](load_for_plot(path))
-    panels = [ax for ax in figure.axes if ax.get_xlabel() == "x"]
-    assert len(panels) == 3
-    for ax in panels:
-        shown = len(ax.collections[0].get_offsets())
-        assert shown >= setup.state.n_particles // 10, f"{problem}: {shown} points"
+    return load_for_plot(path)
+
+
+def test_slice_map_reproduces_a_sampled_sine(tmp_path):
+    """A field sampled at particles moved off the lattice, interpolated onto pixels,
+    against the field itself: the error is the kernel smoothing of the sine."""
+    setup = build_setup("orszag-tang", n=16, nz=6)
+    snap = snapshot_of(setup, tmp_path / "s.hdf5", jitter=0.3)
+    x = snap["position"]
+    maps, extent = slice_map(
+        snap, {"q": np.sin(2 * np.pi * x[:, 0]), "one": np.ones(len(x))}, pixels=64
+    )
+    centres = extent[0] + (np.arange(64) + 0.5) * (extent[1] - extent[0]) / 64
+    exact = np.tile(np.sin(2 * np.pi * centres), (64, 1))
+    error = np.sqrt(np.mean((maps["q"] - exact) ** 2))
+    print(f"rms map error {error:.4f}")
+    np.testing.assert_allclose(maps["one"], 1.0, rtol=1e-12)  # normalised: exact
+    assert error < 0.05  # measured 0.028 (16 particles per wavelength, jittered)
+
+
+def test_orszag_tang_figure_fills_every_panel_off_the_lattice(tmp_path):
+    setup = build_setup("orszag-tang", n=8, nz=6)
+    figure = FIGURES["orszag-tang"](snapshot_of(setup, tmp_path / "s.hdf5", jitter=0.5))
+    images = [ax.images[0].get_array() for ax in figure.axes if ax.images]
+    assert len(images) == 3
+    for image in images:
+        assert image.shape == (256, 256) and np.all(np.isfinite(image))
+
+
+@pytest.fixture(scope="module")
+def disk_runs(tmp_path_factory):
+    """Two short rotating-disk runs, one per scheme (2,512 particles, 3 steps)."""
+    root = tmp_path_factory.mktemp("disk")
+    dirs = []
+    for scheme in ("vector-potential", "direct-induction"):
+        out = root / scheme
+        argv = ["run", "rotating-disk", "--scheme", scheme, "--t-end", "0.01"]
+        argv += ["--set", "spacing=0.5", "--set", "n_outputs=2", "--out", str(out)]
+        assert main([*argv, "--quiet", "--no-plot"]) == 0
+        dirs.append(out)
+    return dirs
+
+
+def test_plot_compare_overlays_the_runs(disk_runs, tmp_path, capsys):
+    out = tmp_path / "compare.png"
+    assert main(["plot", "--compare", *map(str, disk_runs), "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert "figure:" in capsys.readouterr().out
+    history = RunHistory(disk_runs[0])
+    assert history.scheme == "vector-potential" and len(history.columns["t"]) == 3
+    for column in ("mean_B_r", "mean_B_phi", "mean_B_z", "B_error_rms"):
+        assert column in history.columns
+
+
+def test_plot_of_a_disk_run_writes_its_figures(disk_runs, capsys):
+    assert main(["plot", str(disk_runs[1])]) == 0
+    names = sorted(p.name for p in disk_runs[1].glob("*.png"))
+    assert names == ["diagnostics.png", "rotating-disk.png", "rotating-disk_history.png"]
+
+
+def test_plot_compare_refuses_one_directory(disk_runs, capsys):
+    assert main(["plot", "--compare", str(disk_runs[0])]) == 2
+    assert "at least two" in capsys.readouterr().err

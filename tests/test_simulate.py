@@ -13,9 +13,9 @@ import pytest
 import jaxspmhd as jsm
 from jaxspmhd.integration.simulate import Capacities, fits, redo_until_fits
 
-# A kinematic Roberts flow at 8^3: the particles cross a skin every step or two, so a
-# run of 24 steps rebuilds its list about 15 times.
-ROBERTS = {"n": 8, "dtype": "float64", "relax_time": 0.0}
+# A kinematic Roberts flow at 8^3 with the particles moving along the flow: they cross
+# a skin every step or two, so a run of 24 steps rebuilds its list about 15 times.
+ROBERTS = {"n": 8, "dtype": "float64", "relax_time": 0.0, "particles": "flow"}
 DT = 5e-4
 TIMES = (6 * DT, 12 * DT, 24 * DT)
 

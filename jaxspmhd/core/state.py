@@ -118,6 +118,10 @@ class Config:
     external_acceleration: optional ``g(position, time, params) -> (N, 3)``.
     prescribed_velocity: optional ``v(position, time, params) -> (N, 3)`` (kinematic
       mode: velocities are imposed, hydrodynamic accelerations are not applied).
+    fixed_particles: kinematic mode with the particles at rest (an Eulerian frame): the
+      prescribed velocity enters the induction equation only, which then carries the
+      advection term -(v . grad) of the evolved field (each scheme's
+      ``induction_term``); without it the particles move with the prescribed flow.
     neighbour_search: ``"cells"`` (numba cell list) or ``"tree"`` (cKDTree, for strongly
       clustered particles).
     newton_iterations, reevaluate_density: the h solve (see ``sph.solve_density``:
@@ -138,6 +142,7 @@ class Config:
     lorentz_force: bool = True
     external_acceleration: Callable | None = field(default=None, compare=True)
     prescribed_velocity: Callable | None = field(default=None, compare=True)
+    fixed_particles: bool = False
     batch_size: int = 2048
     skin: float = 0.2
     neighbour_search: str = "cells"
@@ -151,6 +156,8 @@ class Config:
             raise ValueError("newton_iterations must be >= 0")
         if self.skin <= 0:
             raise ValueError(f"skin must be > 0, got {self.skin}")
+        if self.fixed_particles and self.prescribed_velocity is None:
+            raise ValueError("fixed_particles needs a prescribed_velocity (kinematic mode)")
         if self.neighbour_search not in ("cells", "tree"):
             raise ValueError(
                 f"unknown neighbour_search {self.neighbour_search!r}; valid: cells, tree"

@@ -35,7 +35,8 @@ class StepResult(NamedTuple):
 
 def drifted_positions(config: Config, params: Params, state: State, t_stop):
     """x^{n+1} of the next step: x^n + dt (v^n + dt a^n / 2), dt = min(dt, t_stop - t),
-    or the midpoint rule along the imposed flow in kinematic mode. It depends only on
+    or the midpoint rule along the imposed flow in kinematic mode (the flow's own
+    ``drift`` where it has one; x^n itself with ``fixed_particles``). It depends only on
     the state, so the driver builds each neighbour list at the positions where the next
     step computes its rates (the skin then has only h changes and later steps to cover).
     """
@@ -44,6 +45,11 @@ def drifted_positions(config: Config, params: Params, state: State, t_stop):
     kinematic = config.prescribed_velocity
     if kinematic is None:
         x_new = state.position + dt * (state.velocity + half * state.acceleration)
+    elif config.fixed_particles:
+        return state.position
+    elif hasattr(kinematic, "drift"):
+        # A flow that knows its own trajectories (``drift(x, t, dt, params)``).
+        x_new = kinematic.drift(state.position, state.time, dt, params)
     else:
         x_mid = state.position + half * kinematic(state.position, state.time, params)
         x_new = state.position + dt * kinematic(x_mid, state.time + half, params)

@@ -77,7 +77,6 @@ def compute_rates(
     fast = eos.sound_speed(config, params, dens.density, state.internal_energy)
     if magnetic_field is not None and config.lorentz_force:
         fast = mhd.fast_speed(fast, magnetic_field, dens.density)
-    kernel = config.kernel
     hydro = hydro_rates(
         config,
         params,
@@ -94,7 +93,7 @@ def compute_rates(
         lorentz_force=config.lorentz_force,
         scheme_fields=scheme.induction_fields(config, params, state, dens, field, fast),
         induction_term=lambda a, b, pair, geom: scheme.induction_term(
-            kernel, a, b, pair, geom
+            config, a, b, pair, geom
         ),
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)

@@ -20,6 +20,12 @@ def load_for_plot(path) -> dict:
     snap = {k: np.asarray(getattr(state, k)) for k in io.STATE_DATASETS}
     snap["time"] = float(state.time)
     snap["parameters"] = meta["parameters"]
+    header = meta["header"]
+    snap["box"] = {
+        "lower": np.asarray(header["BoxLower"], dtype=np.float64),
+        "size": np.asarray(header["BoxSize"], dtype=np.float64),
+        "periodic": [bool(p) for p in np.ravel(header["Periodic"])],
+    }
     with __import__("h5py").File(path, "r") as f:
         snap["pressure"] = f["PartType0/Pressures"][()]
     return snap
@@ -137,4 +143,12 @@ def plot_run(run_dir) -> list[Path]:
         fig.savefig(path, dpi=120)
         plt.close(fig)
         written.append(path)
+        from jaxspmhd.plotting.history import HISTORY_FIGURES, RunHistory
+
+        if meta["problem"] in HISTORY_FIGURES:
+            fig = HISTORY_FIGURES[meta["problem"]]([RunHistory(run_dir)])
+            path = run_dir / f"{meta['problem']}_history.png"
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+            written.append(path)
     return written

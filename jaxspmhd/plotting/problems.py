@@ -7,33 +7,54 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from jaxspmhd.plotting.figures import profile_figure, shock_tube_figure, sound_wave_figure
+from jaxspmhd.plotting.maps import slice_map
 from jaxspmhd.problems import brio_wu, sod
 
 
 def orszag_tang_figure(snapshot):
-    """Density, pressure and |B| in the mid-plane slab, coloured per particle."""
-    x = np.asarray(snapshot["position"])
-    # The set-up is uniform in z: show the particles of a slab around the mid-plane
-    # (the nearest 15%, about one lattice layer of the default 8).
-    distance = np.abs(x[:, 2] - np.median(x[:, 2]))
-    mid = distance <= np.quantile(distance, 0.15)
+    """Density, pressure and |B| on the mid-plane, SPH-interpolated onto 256^2 pixels."""
     b = np.linalg.norm(np.asarray(snapshot["magnetic_field"]), axis=1)
-    panels = {
-        r"$\rho$": np.asarray(snapshot["density"]),
-        r"$P$": np.asarray(snapshot["pressure"]),
-        r"$|B|$": b,
-    }
+    labels = {"rho": r"$\rho$", "p": r"$P$", "B": r"$|B|$"}
+    maps, extent = slice_map(
+        snapshot,
+        {"rho": snapshot["density"], "p": snapshot["pressure"], "B": b},
+        extent=(0.0, 1.0, 0.0, 1.0),
+    )
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
-    for ax, (label, value) in zip(axes, panels.items(), strict=True):
-        sc = ax.scatter(x[mid, 0], x[mid, 1], c=value[mid], s=7, cmap="viridis", lw=0)
-        ax.set_aspect("equal")
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1)
+    for ax, (key, image) in zip(axes, maps.items(), strict=True):
+        im = ax.imshow(image, origin="lower", extent=extent, cmap="viridis")
         ax.set_xlabel("x")
         ax.set_ylabel("y")
-        fig.colorbar(sc, ax=ax, label=label)
+        fig.colorbar(im, ax=ax, label=labels[key])
     scheme = snapshot["parameters"].get("scheme", "")
-    fig.suptitle(f"Orszag-Tang vortex ({scheme}), t = {snapshot['time']:.3f}")
+    fig.suptitle(f"Orszag-Tang vortex ({scheme}), mid-plane, t = {snapshot['time']:.3f}")
+    return fig
+
+
+def rotating_disk_figure(snapshot):
+    """|B| and B_phi on the mid-plane of the disk, SPH-interpolated."""
+    from jaxspmhd.problems.rotating_disk import cylindrical_components
+
+    x, field = np.asarray(snapshot["position"]), np.asarray(snapshot["magnetic_field"])
+    b_r, b_phi, b_z = cylindrical_components(x, field)
+    labels = {"B_phi": r"$B_\phi$", "B_r": r"$B_r$", "B_z": r"$B_z$"}
+    maps, extent = slice_map(
+        snapshot,
+        {"B_phi": b_phi, "B_r": b_r, "B_z": b_z},
+        extent=(-3.0, 3.0, -3.0, 3.0),
+        offset=0.0,
+        pixels=200,
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+    for ax, (key, image) in zip(axes, maps.items(), strict=True):
+        im = ax.imshow(image, origin="lower", extent=extent, cmap="RdBu_r")
+        limit = np.nanmax(np.abs(image)) or 1.0
+        im.set_clim(-limit, limit)
+        ax.set_xlabel("x (kpc)")
+        ax.set_ylabel("y (kpc)")
+        fig.colorbar(im, ax=ax, label=labels[key])
+    scheme = snapshot["parameters"].get("scheme", "")
+    fig.suptitle(f"Rotating disk ({scheme}), z = 0, t = {snapshot['time']:.3f} Gyr")
     return fig
 
 
@@ -61,6 +82,7 @@ def sod_figure(snapshot):
 
 FIGURES = {
     "orszag-tang": orszag_tang_figure,
+    "rotating-disk": rotating_disk_figure,
     "brio-wu": brio_wu_figure,
     "sod": sod_figure,
     "sound-wave": sound_wave_figure,

@@ -17,6 +17,7 @@ from jaxspmhd.problems import (
     brio_wu,
     orszag_tang,
     roberts_flow,
+    rotating_disk,
     sod,
     sound_wave,
 )
@@ -32,6 +33,7 @@ PROBLEMS: dict[str, Problem] = {
         alfven_wave.PROBLEM,
         orszag_tang.PROBLEM,
         roberts_flow.PROBLEM,
+        rotating_disk.PROBLEM,
     )
 }
 

@@ -61,6 +61,16 @@ COMMON_OPTIONS: dict[str, Option] = {
 }
 
 
+# Kinematic problems (a prescribed flow): no viscosity acts, the vector potential and
+# the cubic kernel by default.
+KINEMATIC_DEFAULTS: dict[str, Any] = {
+    "scheme": "vector-potential",
+    "alpha": 0.0,
+    "alpha_u": 0.0,
+    "kernel": "cubic",
+}
+
+
 def periodic_resolution_option(default: int) -> Any:
     """Particles per unit length of a periodic unit cube: at least 8, so the box spans
     two kernel supports."""

@@ -3,15 +3,25 @@ k = 2 pi, V = U0 [-sin(ky) cos(kx), sin(kx) cos(ky), cos(ky) cos(kx) / sqrt(2)]
 (paper Eq. 13), U0 = 16 pi, eta = 0.04 (Rm = U0 / (k eta) = 200), isothermal gas with
 c_s = 55 on a cubic lattice (the paper uses 50^3; the default 16^3 runs in minutes).
 
-Kinematic: the particles move with the prescribed flow (the midpoint rule along V each
-step), the velocity is V at the particle, and neither pressure nor the Lorentz force acts
-(``hydro_forces`` and ``lorentz_force`` off): the density is still summed, so the
-induction equation sees the particle arrangement the flow makes, and c_s only sets the
-timestep (C h / (c_s + ...)), as in the paper. U0 is the parameter ``flow_speed``, so a
-run can be differentiated and batched in it. ``planar=true`` sets V_z = 0.
+Kinematic: the velocity is V at the particle, and neither pressure nor the Lorentz
+force acts (``hydro_forces`` and ``lorentz_force`` off); c_s only sets the timestep
+(C h / (c_s + ...)). U0 is the parameter ``flow_speed``, so a run can be differentiated
+and batched in it. ``planar=true`` sets V_z = 0.
 
-The field is seeded after ``relax_time`` of advection of the lattice (integrated on the
-host with RK4 along V; the paper seeds "after a small relaxation time"). The paper's
+How the particles move (``particles``): by default they stay on the lattice
+(``fixed``: ``Config.fixed_particles``) and the induction equation takes its Eulerian
+form, the advection -(v . grad) of the evolved field added (for the vector potential,
+dA/dt = v x curl A + eta lap A - grad phi). With ``flow`` they move along V (the
+midpoint rule each step), the paper's Lagrangian set-up. That choice is not the
+default because the flow's stagnation points strain the lattice at about U0 k = 316 per
+unit time: after t = 0.02 the summed densities span 0.5 to 2.5 of the mean (16^3), and
+on such a set the SPH curl's zeroth-order error drives a particle-scale growth of the
+field at a rate of order U0 / h, in the planar flow too (docs/validation.md). Nothing
+(no pressure, no regularisation) restores the arrangement in kinematic mode.
+
+With ``particles=flow`` the field is seeded after ``relax_time`` of advection of the
+lattice (integrated on the host with RK4 along V; the paper seeds "after a small
+relaxation time"); with ``fixed`` there is nothing to relax. The paper's
 printed seed A = (0, sin(2ky) cos(2kz), sin(2kz) cos(2ky)) / (2k) is a gradient (zero
 curl) and seeds nothing; the default is the sign-corrected
 A = (0, sin(2ky) cos(2kz), -sin(2kz) cos(2ky)) / (2k), i.e. B = (2 sin 2ky sin 2kz, 0, 0)
@@ -29,6 +39,7 @@ import numpy as np
 from jaxspmhd.core.box import Box
 from jaxspmhd.core.options import option
 from jaxspmhd.problems.base import (
+    KINEMATIC_DEFAULTS,
     Problem,
     Setup,
     cubic_lattice,
@@ -64,6 +75,12 @@ class RobertsFlowOptions:
     """Options of the kinematic Roberts-flow dynamo."""
 
     n: int = periodic_resolution_option(16)
+    particles: str = option(
+        str,
+        "fixed",
+        "fixed: particles at rest, Eulerian induction; flow: particles move along V",
+        choices=("fixed", "flow"),
+    )
     planar: bool = option(bool, False, "planar flow, V_z = 0 (no dynamo)")
     seed: str = option(
         str,
@@ -78,13 +95,10 @@ class RobertsFlowOptions:
 
 
 SHARED_DEFAULTS = {
-    "scheme": "vector-potential",
+    **KINEMATIC_DEFAULTS,
     "sound_speed": 55.0,
     "eta": 0.04,
     "flow_speed": U0,
-    "alpha": 0.0,
-    "alpha_u": 0.0,
-    "kernel": "cubic",
 }
 
 
@@ -162,7 +176,9 @@ def build(options) -> Setup:
     spacing = 1.0 / n
     flow = RobertsFlow(planar=bool(options["planar"]))
     x = cubic_lattice((n, n, n), spacing, (0.0, 0.0, 0.0))
-    x = advect(x, flow, float(options["flow_speed"]), float(options["relax_time"]))
+    fixed = options["particles"] == "fixed"
+    if not fixed:
+        x = advect(x, flow, float(options["flow_speed"]), float(options["relax_time"]))
     config = make_config(
         options,
         box=Box(),
@@ -170,6 +186,7 @@ def build(options) -> Setup:
         hydro_forces=False,
         lorentz_force=False,
         prescribed_velocity=flow,
+        fixed_particles=fixed,
     )
     c_s = float(options["sound_speed"])
     state = make_state(

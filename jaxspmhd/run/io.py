@@ -9,7 +9,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -325,19 +325,21 @@ DIAGNOSTIC_COLUMNS = (
 
 
 class DiagnosticsFile:
-    """Appends rows to diagnostics.csv (header written once; flushed every row)."""
+    """Appends rows to diagnostics.csv (header written once; flushed every row): the
+    columns of ``DIAGNOSTIC_COLUMNS`` and then the problem's ``extra_columns``."""
 
-    def __init__(self, path, append: bool = False):
+    def __init__(self, path, append: bool = False, extra_columns: Sequence[str] = ()):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fresh = not (append and self.path.exists())
+        self.columns = (*DIAGNOSTIC_COLUMNS, *extra_columns)
         self._file = open(self.path, "w" if fresh else "a", newline="")  # noqa: SIM115
-        self._writer = csv.DictWriter(self._file, fieldnames=DIAGNOSTIC_COLUMNS)
+        self._writer = csv.DictWriter(self._file, fieldnames=self.columns)
         if fresh:
             self._writer.writeheader()
 
     def write(self, row: dict[str, float]) -> None:
-        self._writer.writerow({k: row.get(k, 0.0) for k in DIAGNOSTIC_COLUMNS})
+        self._writer.writerow({k: row.get(k, 0.0) for k in self.columns})
         self._file.flush()
 
     def close(self) -> None:

@@ -34,6 +34,9 @@ class Setup:
     linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     scheme: Any = None
     problem: str = "custom"
+    # Problem-specific diagnostics: ``extra_diagnostics(state) -> {column: value}`` on
+    # the host, written as further columns of diagnostics.csv.
+    extra_diagnostics: Callable | None = None
 
 
 def settled_dt(setup: Setup) -> float:

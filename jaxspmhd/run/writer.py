@@ -91,8 +91,11 @@ class RunWriter:
             return
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.run_json(None, "running")
+        extra = self.setup.extra_diagnostics
         self._diagnostics = io.DiagnosticsFile(
-            self.run_dir / "diagnostics.csv", append=append
+            self.run_dir / "diagnostics.csv",
+            append=append,
+            extra_columns=tuple(extra(self.setup.state)) if extra is not None else (),
         )
 
     def close(self) -> None:
@@ -104,6 +107,8 @@ class RunWriter:
         """One row of diagnostics.csv for ``state``."""
         if self._diagnostics is not None:
             row = global_diagnostics(state, self.scheme)
+            if self.setup.extra_diagnostics is not None:
+                row.update(self.setup.extra_diagnostics(state))
             row.update(extra)
             self._diagnostics.write(row)
 

@@ -188,7 +188,7 @@ class MagneticScheme(Protocol):
       variable and its cleaning scalar at t = 0 from the problem's A(x) and B(x) (numpy).
     - ``field(config, params, state, dens, nbr) -> MagneticField``: the B of the force
       (the vector potential's curl and smoothing loops).
-    - ``induction_fields(...)`` and ``induction_term(kernel, a, b, pair, geom)``: the
+    - ``induction_fields(...)`` and ``induction_term(config, a, b, pair, geom)``: the
       scheme's per-particle fields (a NamedTuple, or None) and the pair terms summed
       inside the hydro force loop; ``a`` and ``b`` are
       :class:`~jaxspmhd.sph.hydro.ForceParticle` values (velocity, mass, density,
@@ -211,7 +211,7 @@ class MagneticScheme(Protocol):
 
     def induction_fields(self, config, params, state, dens, field, fast): ...
 
-    def induction_term(self, kernel, a, b, pair, geom): ...
+    def induction_term(self, config, a, b, pair, geom): ...
 
     def induction_rates(
         self, config, params, state, dens, field, sums, div_v, fast

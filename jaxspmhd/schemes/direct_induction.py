@@ -34,7 +34,11 @@ class DirectInductionParticle(NamedTuple):
 @dataclass(frozen=True)
 class DirectInduction:
     """dB_a/dt = -(1/(Omega_a rho_a)) sum_b m_b [v_ab (B_a . grad_a W)
-    - B_a (v_ab . grad_a W)] (paper Eq. 1; Price 2012 Eq. 131) - grad psi, with the
+    - B_a (v_ab . grad_a W)] (paper Eq. 1; Price 2012 Eq. 131) - grad psi (with
+    ``Config.fixed_particles``, kinematic with particles at rest, the Eulerian
+    curl (v x B) = -(1/(Omega_a rho_a)) sum_b m_b grad_a W x (E_a - E_b), E = v x B, in
+    place of the bracket: the expanded form with -(v_a . grad) B_a added grows at
+    about U0 / h on a lattice, docs/validation.md), with the
     cleaning scalar w = psi / c_h:
     dw/dt = -c_h div B - w (div v) / 2 - w c_h sigma / h (Tricco, Price & Bate 2016,
     Eq. 13 with sigma = cleaning_damping), c_h = cleaning_speed x fast speed.
@@ -102,14 +106,23 @@ class DirectInduction:
             resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
         )
 
-    def induction_term(self, kernel, a, b, pair, geom):
+    def induction_term(self, config, a, b, pair, geom):
         grad_a = geom.dw_a * geom.r_hat
         grad_b = geom.dw_b * geom.r_hat
         b_a = a.magnetic_field[:, None]
         b_ab = b_a - b.magnetic_field
-        b_dot = jnp.sum(b_a * grad_a, axis=0)
-        v_dot = jnp.sum(geom.v_ab * grad_a, axis=0)
-        induction = b.mass * (geom.v_ab * b_dot - b_a * v_dot)
+        if config.fixed_particles:
+            # Particles at rest: the Eulerian rate curl (v x B), with the SPH curl of
+            # the difference form (Price 2012, Eq. 80) acting on E = v x B.
+            v_b = a.velocity[:, None] - geom.v_ab
+            e_ab = jnp.cross(a.velocity[:, None], b_a, axis=0) - jnp.cross(
+                v_b, b.magnetic_field, axis=0
+            )
+            induction = b.mass * jnp.cross(grad_a, e_ab, axis=0)
+        else:
+            b_dot = jnp.sum(b_a * grad_a, axis=0)
+            v_dot = jnp.sum(geom.v_ab * grad_a, axis=0)
+            induction = b.mass * (geom.v_ab * b_dot - b_a * v_dot)
         psi_f_a, psi_f_b = a.scheme.cleaning_factor, b.scheme.cleaning_factor
         psi_grad = b.mass * (psi_f_a * grad_a + psi_f_b * grad_b)
         div = b.mass * jnp.sum(b_ab * grad_a, axis=0)

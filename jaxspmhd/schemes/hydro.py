@@ -36,7 +36,7 @@ class Hydro:
     def induction_fields(self, config, params, state, dens, field, fast):
         return None
 
-    def induction_term(self, kernel, a, b, pair, geom):
+    def induction_term(self, config, a, b, pair, geom):
         return None
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):

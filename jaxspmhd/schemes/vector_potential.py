@@ -43,9 +43,12 @@ class VectorPotential:
 
     dA_a/dt = -(1/(Omega_a rho_a)) sum_b m_b [v_a . A_ab - phi_ab] grad_a W (paper Eq. 5)
       or, with ``galilean``, [-A_a . v_ab - phi_ab] (gauge phi' = phi - v . A, SWIFT 2024);
+      with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
+      the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
       plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12),
     dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
-      c_h = cleaning_speed x fast speed, div A from Eq. 7,
+      c_h = cleaning_speed x fast speed, div A from Eq. 7 (``gauge_cleaning`` off: phi
+      stays 0, the gauge is the one Eq. 5 keeps by itself),
     B = curl A (SPH curl with Omega), smoothed with Eq. 10 for the force when ``smooth``
     (one loop for the curl, one for the smoothing and div B).
 
@@ -63,10 +66,14 @@ class VectorPotential:
     resistivity: bool = False
     resistivity_switch: bool = False
     diffusion: bool = True
+    gauge_cleaning: bool = True
     magnetic = True
     OPTIONS: ClassVar[dict[str, Option]] = {
         "galilean": Option(
             bool, False, "Galilean-invariant (v_a - v_b) . A_a form of Eq. 5"
+        ),
+        "gauge_cleaning": Option(
+            bool, True, "evolve the gauge scalar phi with Eq. 6 (off: phi stays 0)"
         ),
         "smooth_field": Option(bool, True, "smooth B with Eq. 10 before the force"),
         "diffusion": Option(
@@ -77,7 +84,15 @@ class VectorPotential:
 
     def __post_init__(self):
         check_flags(
-            self, ("galilean", "smooth", "resistivity", "resistivity_switch", "diffusion")
+            self,
+            (
+                "galilean",
+                "smooth",
+                "resistivity",
+                "resistivity_switch",
+                "diffusion",
+                "gauge_cleaning",
+            ),
         )
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
@@ -98,6 +113,7 @@ class VectorPotential:
             resistivity=switch_value(values["resistivity"], False),
             resistivity_switch=bool(values["resistivity_switch"]),
             diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
+            gauge_cleaning=bool(values["gauge_cleaning"]),
         )
 
     def _gradient(self, dtype):
@@ -164,7 +180,7 @@ class VectorPotential:
             resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
         )
 
-    def induction_term(self, kernel, a, b, pair, geom):
+    def induction_term(self, config, a, b, pair, geom):
         gradient = self._gradient(pair.dx.dtype)
         grad = geom.dw_a * geom.r_hat
         own, other = a.scheme, b.scheme
@@ -177,6 +193,10 @@ class VectorPotential:
         else:
             advect = jnp.sum(a.velocity[:, None] * a_ab, axis=0)
         rate = b.mass * (advect - phi_ab) * grad
+        if config.fixed_particles:
+            # Particles at rest: the Eulerian rate adds -(v_a . grad) A_a, and the paper
+            # form becomes v_a x (curl A)_a (v x (g x A_ab) = g (v . A_ab) - A_ab (v . g)).
+            rate = rate - b.mass * jnp.sum(a.velocity[:, None] * grad, axis=0) * a_ab
         div = b.mass * jnp.sum(a_ab * grad, axis=0)
         # Diffusion and resistivity act on the periodic part only: exact for G x.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
@@ -203,12 +223,16 @@ class VectorPotential:
             da = da + dens.density[:, None] * resistive[0]
             heating = resistive[1]
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
-        # G v dt on its own, so dA_periodic/dt = dA/dt - G v.
-        da = da - state.velocity @ gradient.T
+        # G v dt on its own, so dA_periodic/dt = dA/dt - G v (particles at rest: G x
+        # stays).
+        if not config.fixed_particles:
+            da = da - state.velocity @ gradient.T
         c_h = params.cleaning_speed * fast
         dphi = (
             -(c_h**2) * div_a
             - params.cleaning_damping * c_h * state.cleaning / dens.smoothing_length
             - 0.5 * div_v * state.cleaning
         )
+        if not self.gauge_cleaning:
+            dphi = jnp.zeros_like(dphi)
         return InductionRates(da, dphi, heating, field.divergence)

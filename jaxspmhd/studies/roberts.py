@@ -11,7 +11,8 @@ field's (the reference :mod:`jaxspmhd.reference.roberts` gives the field's sigma
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Mapping
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -27,24 +28,28 @@ DEFAULT_WINDOW = (0.05, 0.2)
 _SETUPS: dict = {}
 
 
-def _setup(n: int, planar: bool, scheme: str, dtype: str):
-    """The set-up, its capacities and its fixed step, built once per resolution."""
-    key = (n, planar, scheme, dtype)
+def _setup(n: int, planar: bool, scheme: str, dtype: str, options=()):
+    """The set-up, its capacities and its fixed step, built once per resolution and
+    set of further ``options`` ((name, value) pairs of ``roberts-flow`` options)."""
+    key = (n, planar, scheme, dtype, tuple(sorted(options)))
     if key not in _SETUPS:
         # Concrete arrays even when first called inside a trace (jit of the study).
         with jax.ensure_compile_time_eval():
-            _SETUPS[key] = _build(n, planar, scheme, dtype)
+            _SETUPS[key] = _build(n, planar, scheme, dtype, dict(options))
     return _SETUPS[key]
 
 
-def _build(n: int, planar: bool, scheme: str, dtype: str):
+def _build(n: int, planar: bool, scheme: str, dtype: str, options: dict):
     setup = build_setup(
         "roberts-flow",
-        n=n,
-        planar=planar,
-        scheme=scheme,
-        dtype=dtype,
-        relax_time=0.0,
+        **{
+            "n": n,
+            "planar": planar,
+            "scheme": scheme,
+            "dtype": dtype,
+            "relax_time": 0.0,
+            **options,
+        },
     )
     capacities = Capacities.for_state(setup.config, setup.state, margin=1.0)
     return setup, capacities, stable_step(setup)
@@ -70,10 +75,12 @@ def roberts_history(
     dt: float | None = None,
     dtype: str = "float64",
     batch_axis: str | None = None,
+    options: Mapping[str, Any] | None = None,
 ):
     """The run of :func:`roberts_growth_rate`: (times, E_B at those times, flags),
     the times ``points`` equal steps over ``window`` (t = 0 is the seeding)."""
-    setup, capacities, default_dt = _setup(int(n), bool(planar), scheme, dtype)
+    extra = tuple((options or {}).items())
+    setup, capacities, default_dt = _setup(int(n), bool(planar), scheme, dtype, extra)
     step = default_dt if dt is None else float(dt)
     t0, t1 = float(window[0]), float(window[1])
     if not 0.0 <= t0 < t1:
@@ -111,17 +118,21 @@ def roberts_growth_rate(
     dt: float | None = None,
     dtype: str = "float64",
     batch_axis: str | None = None,
+    options: Mapping[str, Any] | None = None,
 ):
     """Exponential growth rate of the magnetic energy of the kinematic Roberts flow.
 
     Runs ``roberts-flow`` at ``n`` particles per unit length (the sign-corrected sine
-    seed at t = 0, the lattice unrelaxed so U0 enters only through the flow) with the
-    fixed step ``dt`` (default :func:`stable_step`), and returns the least-squares
-    slope of log E_B against t over ``points`` times spanning ``window``
-    (default 0.05 to 0.2).
+    seed at t = 0; by default the lattice at rest and the Eulerian induction equation,
+    so U0 enters only through the flow) with the fixed step ``dt`` (default
+    :func:`stable_step`); ``options`` sets further ``roberts-flow`` options by name
+    (``{"particles": "flow"}``, ``{"resistivity": "off"}`` for direct induction),
+    and returns the least-squares slope of log E_B against t over ``points`` times
+    spanning ``window`` (default 0.05 to 0.2).
     Differentiable in ``eta`` and ``u0`` (reverse and forward mode) and vmappable over
-    them. Neighbour capacities are fixed at twice the initial counts (the flow bunches
-    the particles); a run that needed more returns NaN rather than a wrong rate (check
+    them. Neighbour capacities are fixed at twice the initial counts (with
+    ``particles="flow"`` the flow bunches the particles); a run that needed more
+    returns NaN rather than a wrong rate (check
     with :func:`roberts_history`'s flags). Under ``jax.vmap(..., axis_name=name)``
     pass ``batch_axis=name``: the members then share their neighbour list and loop
     predicates (:func:`~jaxspmhd.integration.simulate.simulate`).
@@ -137,8 +148,11 @@ def roberts_growth_rate(
         dt=dt,
         dtype=dtype,
         batch_axis=batch_axis,
+        options=options,
     )
-    _, capacities, _ = _setup(int(n), bool(planar), scheme, dtype)
+    _, capacities, _ = _setup(
+        int(n), bool(planar), scheme, dtype, tuple((options or {}).items())
+    )
     log_e = jnp.log(energy)
     t = times - jnp.mean(times)
     slope = jnp.sum(t * (log_e - jnp.mean(log_e))) / jnp.sum(t * t)

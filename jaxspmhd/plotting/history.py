@@ -1,0 +1,110 @@
+"""Figures of diagnostics against time, for one run or several overlaid
+(``jaxspmhd plot --compare DIR DIR ...``, e.g. the two magnetic schemes)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from jaxspmhd.run import io  # noqa: E402
+
+SCHEME_STYLE = {
+    "vector-potential": {"color": "k", "ls": "--"},
+    "direct-induction": {"color": "tab:red", "ls": "-"},
+}
+
+
+class RunHistory:
+    """A run directory's diagnostics.csv and run.json: its problem, scheme and label."""
+
+    def __init__(self, run_dir):
+        self.run_dir = Path(run_dir)
+        diag = self.run_dir / "diagnostics.csv"
+        if not diag.exists():
+            raise FileNotFoundError(f"no diagnostics.csv in {self.run_dir}")
+        self.columns = io.read_diagnostics(diag)
+        meta = json.loads((self.run_dir / "run.json").read_text())
+        self.problem = meta.get("problem", "custom")
+        self.scheme = meta.get("scheme") or meta.get("options", {}).get("scheme", "")
+        name = self.run_dir.name
+        self.label = f"{self.scheme} ({name})" if self.scheme else name
+
+    def style(self, index: int) -> dict:
+        return SCHEME_STYLE.get(self.scheme, {"color": f"C{index}", "ls": "-"})
+
+
+def rotating_disk_figure(runs: list[RunHistory]):
+    """Paper Fig. 1: mean |B| against time and the mean divergence error h |div B| / |B|,
+    with the field components' means normalised to the initial mean |B_phi|."""
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    for i, run in enumerate(runs):
+        d, style = run.columns, run.style(i)
+        axes[0].plot(d["t"], d["mean_B"] / d["mean_B"][0], label=run.label, **style)
+        axes[1].semilogy(d["t"], d["divB_err_mean"], label=run.label, **style)
+        b_phi0 = d["mean_B_phi"][0]
+        for key, marker in (("mean_B_r", "o"), ("mean_B_phi", ""), ("mean_B_z", "s")):
+            axes[2].semilogy(
+                d["t"],
+                np.maximum(d[key] / b_phi0, 1e-12),
+                marker=marker,
+                ms=3,
+                label=f"{key[5:]} {run.scheme}",
+                **style,
+            )
+    ratios = [r.columns["mean_B"] / r.columns["mean_B"][0] for r in runs]
+    if max(float(np.nanmax(q)) for q in ratios) > 10.0:
+        axes[0].set_yscale("log")  # a growing run beside a flat one
+    axes[0].set_ylabel(r"$\langle|B|\rangle / \langle|B|\rangle_0$")
+    axes[0].axhline(1.0, color="0.6", lw=0.8)
+    axes[0].legend()
+    axes[1].set_ylabel(r"$\langle h\,|\nabla\cdot B| / |B|\rangle$")
+    axes[2].set_ylabel(r"$\langle|B_i|\rangle / \langle|B_\phi|\rangle_0$")
+    axes[2].legend(ncol=2, fontsize="small")
+    axes[2].set_xlabel("t (Gyr)")
+    fig.suptitle("Differentially rotating disk: toroidal field (kinematic)")
+    fig.tight_layout()
+    return fig
+
+
+def energy_figure(runs: list[RunHistory]):
+    """Magnetic energy and relative total-energy change against time."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for i, run in enumerate(runs):
+        d, style = run.columns, run.style(i)
+        ax1.plot(d["t"], d["E_mag"], label=run.label, **style)
+        e0 = d["E_tot"][0]
+        ax2.plot(d["t"], (d["E_tot"] - e0) / abs(e0) if e0 else d["E_tot"], **style)
+    ax1.set_ylabel(r"$E_{mag}$")
+    ax1.legend()
+    ax2.set_ylabel(r"$\Delta E_{tot} / E_{tot}(0)$")
+    ax2.set_xlabel("t")
+    fig.tight_layout()
+    return fig
+
+
+HISTORY_FIGURES = {"rotating-disk": rotating_disk_figure}
+
+
+def history_figure(runs: list[RunHistory]):
+    """The problem's history figure (energies where it has none of its own)."""
+    return HISTORY_FIGURES.get(runs[0].problem, energy_figure)(runs)
+
+
+def compare_runs(run_dirs, out=None) -> Path:
+    """One figure overlaying the diagnostics of ``run_dirs`` (the same problem), written
+    to ``out`` (default ``compare_PROBLEM.png`` beside the first run directory)."""
+    runs = [RunHistory(d) for d in run_dirs]
+    problems = sorted({r.problem for r in runs})
+    if len(problems) > 1:
+        raise ValueError(f"plot --compare: the runs are of different problems: {problems}")
+    fig = history_figure(runs)
+    path = Path(out) if out else runs[0].run_dir.parent / f"compare_{problems[0]}.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
