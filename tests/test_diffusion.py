@@ -47,3 +47,37 @@ def test_sine_field_decays_at_eta_k_squared(scheme):
     # wavelength, cubic kernel, k h = 0.47) is measured 3.5% below the continuum in
     # both schemes (the same operator acts on A and on B); the bound leaves 1.5 points.
     assert 0.95 < rate / (2 * ETA * K**2) < 1.0
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_ohmic_heating_returns_the_diffused_energy(scheme):
+    """The same sine field in an adiabatic gas at rest: the magnetic energy the
+    diffusion removes reappears as heat (E_mag + E_therm held)."""
+    setup = jsm.build_setup(
+        "roberts-flow",
+        n=16,
+        scheme=scheme,
+        dtype="float64",
+        flow_speed=0.0,
+        **({"resistivity": "off"} if scheme == "direct-induction" else {}),
+    )
+    config = setup.config.replace(eos="adiabatic")
+    x = np.asarray(setup.state.position)
+    field = np.zeros_like(x)
+    if scheme == "vector-potential":
+        field[:, 2] = np.sin(K * x[:, 0]) / K
+    else:
+        field[:, 1] = -np.cos(K * x[:, 0])
+    state = setup.state.replace(magnetic=jnp.asarray(field))
+    capacities = Capacities.for_state(config, state)
+    result = jax.jit(
+        lambda s, p: jsm.simulate(
+            config, setup.scheme, s, p, TIMES, capacities=capacities, max_steps=200
+        )
+    )(state, setup.params.replace(eta=jnp.asarray(ETA)))
+    e_mag = np.asarray(result.history["E_mag"])
+    e_therm = np.asarray(result.history["E_therm"])
+    lost, heat = e_mag[0] - e_mag[1], e_therm[1] - e_therm[0]
+    print(f"{scheme}: magnetic energy lost {lost:.6e}, heat gained {heat:.6e}")
+    assert lost > 0.1 * e_mag[0]  # 1 - exp(-2 eta k^2 t): 12% in t = 0.04
+    assert abs(heat / lost - 1.0) < 1e-5  # measured 2e-6 and 1.4e-6

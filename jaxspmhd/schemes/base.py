@@ -154,6 +154,21 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
 
 
+def diffusion_pair(a, b, geom, q_ab):
+    """Explicit diffusion of one pair (paper Eq. 12, rho_ab the pair mean):
+    m_b / rho_ab^2 Q_ab (dW/dr)/r for dQ_a/dt = 2 eta_a rho_a sum_b (...), and its Ohmic
+    heating m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r, summed into du_a/dt = -eta_a sum_b (...):
+    for Q = B and equal h the magnetic energy the diffusion removes is the heat it gives
+    (sum_ab K_ab B_a . B_ab = sum_ab K_ab |B_ab|^2 / 2 for the symmetric
+    K_ab = m_a m_b F_ab / rho_ab^2); for the vector potential, whose diffusion acts on A,
+    it is the same estimate of eta |curl B|^2 / rho from the B of the force.
+    Returns (sum terms for Q without 2 eta rho_a, heating without -eta)."""
+    rho_ab = 0.5 * (a.density + b.density)
+    coeff = b.mass / rho_ab**2 * geom.dw_a * geom.inv_r
+    b_ab = a.magnetic_field[:, None] - b.magnetic_field
+    return coeff * q_ab, coeff * jnp.sum(b_ab * b_ab, axis=0)
+
+
 def resistive_pair(a, b, geom, q_ab):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with

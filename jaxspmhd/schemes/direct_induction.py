@@ -17,6 +17,7 @@ from jaxspmhd.schemes.base import (
     InductionRates,
     MagneticField,
     check_flags,
+    diffusion_pair,
     field_loop,
     resistive_pair,
     switch_value,
@@ -48,7 +49,9 @@ class DirectInduction:
 
     Explicit diffusion eta lap B, with the Laplacian of the vector potential's Eq. 12
     applied to B: (dB_a/dt)_diff = 2 eta_a rho_a sum_b m_b / rho_ab^2 B_ab (dW/dr)/r,
-    rho_ab the pair mean (``diffusion``: summed in the force loop; auto: when eta != 0).
+    rho_ab the pair mean (``diffusion``: summed in the force loop; auto: when eta != 0),
+    with its Ohmic heating du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r
+    (:func:`~jaxspmhd.schemes.base.diffusion_pair`).
     The same operator as the vector potential's, so the two schemes diffuse alike: a
     sine field decays at eta k^2 in both."""
 
@@ -126,10 +129,7 @@ class DirectInduction:
         psi_f_a, psi_f_b = a.scheme.cleaning_factor, b.scheme.cleaning_factor
         psi_grad = b.mass * (psi_f_a * grad_a + psi_f_b * grad_b)
         div = b.mass * jnp.sum(b_ab * grad_a, axis=0)
-        lap = None
-        if self.diffusion:
-            rho_ab = 0.5 * (a.density + b.density)
-            lap = (b.mass / rho_ab**2 * geom.dw_a * geom.inv_r) * b_ab
+        lap = diffusion_pair(a, b, geom, b_ab) if self.diffusion else None
         resistive = resistive_pair(a, b, geom, b_ab) if self.resistivity else None
         return induction, psi_grad, div, lap, resistive
 
@@ -137,13 +137,15 @@ class DirectInduction:
         induction, psi_grad, div, lap, resistive = sums
         norm = dens.omega * dens.density
         db = -induction / norm[:, None] - dens.density[:, None] * psi_grad
+        heat = []
         if lap is not None:
             eta = jnp.broadcast_to(params.eta, dens.density.shape)
-            db = db + (2.0 * eta * dens.density)[:, None] * lap
-        heating = jnp.zeros_like(state.cleaning)
+            db = db + (2.0 * eta * dens.density)[:, None] * lap[0]
+            heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
         if resistive is not None:
             db = db + dens.density[:, None] * resistive[0]
-            heating = resistive[1]
+            heat.append(resistive[1])
+        heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(state.cleaning)
         divergence = -div / norm if field.divergence is None else field.divergence
         c_h = params.cleaning_speed * fast
         dw = (

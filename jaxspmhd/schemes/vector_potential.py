@@ -19,6 +19,7 @@ from jaxspmhd.schemes.base import (
     MagneticField,
     _has_linear_part,
     check_flags,
+    diffusion_pair,
     field_loop,
     field_particles,
     resistive_pair,
@@ -45,7 +46,8 @@ class VectorPotential:
       or, with ``galilean``, [-A_a . v_ab - phi_ab] (gauge phi' = phi - v . A, SWIFT 2024);
       with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
       the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
-      plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12),
+      plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), which heats
+      the gas by du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r (Ohmic),
     dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
       c_h = cleaning_speed x fast speed, div A from Eq. 7 (``gauge_cleaning`` off: phi
       stays 0, the gauge is the one Eq. 5 keeps by itself),
@@ -200,10 +202,7 @@ class VectorPotential:
         div = b.mass * jnp.sum(a_ab * grad, axis=0)
         # Diffusion and resistivity act on the periodic part only: exact for G x.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
-        lap = None
-        if self.diffusion:
-            rho_ab = 0.5 * (a.density + b.density)
-            lap = (b.mass / rho_ab**2 * geom.dw_a * geom.inv_r) * periodic_ab
+        lap = diffusion_pair(a, b, geom, periodic_ab) if self.diffusion else None
         resistive = resistive_pair(a, b, geom, periodic_ab) if self.resistivity else None
         return rate, div, lap, resistive
 
@@ -214,14 +213,16 @@ class VectorPotential:
         norm = dens.omega * dens.density
         div_a = -div / norm
         da = -rate / norm[:, None]
+        heat = []
         if lap is not None:
-            da = da + (2.0 * eta * dens.density)[:, None] * lap
-        heating = jnp.zeros_like(state.cleaning)
+            da = da + (2.0 * eta * dens.density)[:, None] * lap[0]
+            heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
         if resistive is not None:
             # Heating from the B differences: the Ohmic loss of the same diffusion to
             # leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
             da = da + dens.density[:, None] * resistive[0]
-            heating = resistive[1]
+            heat.append(resistive[1])
+        heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(state.cleaning)
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v (particles at rest: G x
         # stays).
