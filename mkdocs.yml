@@ -13,6 +13,8 @@ nav:
   - Python API: api.md
   - Notebooks:
       - Quick start: notebooks/quickstart.ipynb
+      - Roberts-flow sensitivity: notebooks/roberts_sensitivity.ipynb
+      - Rotating disk: notebooks/rotating_disk.ipynb
 plugins:
   - search
   - mkdocstrings:
