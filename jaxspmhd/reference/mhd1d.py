@@ -96,7 +96,7 @@ def hlld_flux(wl, wr, bx, gamma):
     usl, usr = star(wl, ul, sl), star(wr, ur, sr)
     sql, sqr = np.sqrt(usl[0]), np.sqrt(usr[0])
     ssl, ssr = sm - np.abs(bx) / sql, sm + np.abs(bx) / sqr
-    sgn = np.sign(bx) if bx != 0 else 0.0
+    sgn = np.sign(bx)  # 0 where bx = 0 (bx may be an array of face values)
     vyl, vzl, vyr, vzr = usl[2] / usl[0], usl[3] / usl[0], usr[2] / usr[0], usr[3] / usr[0]
     norm = sql + sqr
     vy2 = (sql * vyl + sqr * vyr + (usr[4] - usl[4]) * sgn) / norm
