@@ -100,7 +100,7 @@ def cmd_run(args) -> int:
         f"{result.neighbour_builds} neighbour builds), output in {run_dir}"
     )
     if not args.no_plot:
-        for path in plot_run(run_dir):
+        for path in plot_run(run_dir, references=False):
             print(f"figure: {path}")
     return 0
 
@@ -156,7 +156,7 @@ def _run_batch(args, overrides, members, run_dir: Path) -> int:
     )
     if not args.no_plot:
         for member in result.members:
-            for path in plot_run(member.run_dir):
+            for path in plot_run(member.run_dir, references=False):
                 print(f"figure: {path}")
     failed = [member_name(m.values) for m in result.members if not m.finished]
     if failed:

@@ -98,3 +98,24 @@ def test_plot_of_a_disk_run_writes_its_figures(disk_runs, capsys):
 def test_plot_compare_refuses_one_directory(disk_runs, capsys):
     assert main(["plot", "--compare", str(disk_runs[0])]) == 2
     assert "at least two" in capsys.readouterr().err
+
+
+def test_orszag_tang_figures_against_the_grid_reference(tmp_path):
+    """The energy and density figures of a short run, with a 16^2 grid reference that
+    is computed once and then read back from the run directory."""
+    from jaxspmhd.plotting import orszag_tang
+    from jaxspmhd.run import io
+
+    out = tmp_path / "ot"
+    argv = ["run", "orszag-tang", "--n", "8", "--set", "nz=6", "--t-end", "0.02"]
+    assert main([*argv, "--set", "n_outputs=2", "--out", str(out), "--quiet"]) == 0
+    figure = orszag_tang.energy_figure([RunHistory(out)], cells=16)
+    lines = [len(ax.lines) for ax in figure.axes if ax.lines]
+    assert lines == [2, 2, 2]  # the grid and the run in each panel
+    cache = out / "reference_mhd2d_16.npz"
+    stamp = cache.stat().st_mtime_ns
+    again = orszag_tang.grid_reference(np.linspace(0, 0.02, 21)[1:], out, 16)
+    assert cache.stat().st_mtime_ns == stamp and len(again) == 20
+    snapshot = load_for_plot(io.list_snapshots(out)[-1])
+    figure = orszag_tang.density_figure(snapshot, out, cells=16)
+    assert sum(len(ax.images) for ax in figure.axes) == 2

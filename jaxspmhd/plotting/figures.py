@@ -119,36 +119,42 @@ def diagnostics_figure(diag: dict[str, np.ndarray]):
     return fig
 
 
-def plot_run(run_dir) -> list[Path]:
-    """Write the problem figure of the last snapshot and the diagnostics figure."""
-    from jaxspmhd.plotting.problems import FIGURES
+def _save(fig, path: Path, written: list[Path]) -> None:
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+
+
+def plot_run(run_dir, references: bool = True) -> list[Path]:
+    """Write the problem figure of the last snapshot, the diagnostics figure, the
+    problem's history figure and, with ``references``, the figures against a reference
+    that must first be computed (the Orszag-Tang grid solution: a minute or two)."""
+    from jaxspmhd.plotting.history import HISTORY_FIGURES, RunHistory
+    from jaxspmhd.plotting.problems import FIGURES, REFERENCE_FIGURES
 
     run_dir = Path(run_dir)
     meta = json.loads((run_dir / "run.json").read_text())
+    problem = meta["problem"]
     snapshots = io.list_snapshots(run_dir)
     if not snapshots:
         raise FileNotFoundError(f"no snapshot_NNNN.hdf5 in {run_dir}")
-    written = []
-    figure = FIGURES.get(meta["problem"])
-    if figure is not None:
-        fig = figure(load_for_plot(snapshots[-1]))
-        path = run_dir / f"{meta['problem']}.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        written.append(path)
+    written: list[Path] = []
+    last = load_for_plot(snapshots[-1])
+    if problem in FIGURES:
+        _save(FIGURES[problem](last), run_dir / f"{problem}.png", written)
+    if references and problem in REFERENCE_FIGURES:
+        figure = REFERENCE_FIGURES[problem](last, run_dir)
+        _save(figure, run_dir / f"{problem}_reference.png", written)
     diag_path = run_dir / "diagnostics.csv"
     if diag_path.exists():
-        fig = diagnostics_figure(io.read_diagnostics(diag_path))
-        path = run_dir / "diagnostics.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        written.append(path)
-        from jaxspmhd.plotting.history import HISTORY_FIGURES, RunHistory
-
-        if meta["problem"] in HISTORY_FIGURES:
-            fig = HISTORY_FIGURES[meta["problem"]]([RunHistory(run_dir)])
-            path = run_dir / f"{meta['problem']}_history.png"
-            fig.savefig(path, dpi=120)
-            plt.close(fig)
-            written.append(path)
+        _save(
+            diagnostics_figure(io.read_diagnostics(diag_path)),
+            run_dir / "diagnostics.png",
+            written,
+        )
+        history = HISTORY_FIGURES.get(problem)
+        if history is not None and (references or problem != "orszag-tang"):
+            _save(
+                history([RunHistory(run_dir)]), run_dir / f"{problem}_history.png", written
+            )
     return written

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jaxspmhd.plotting import orszag_tang  # noqa: E402
 from jaxspmhd.run import io  # noqa: E402
 
 SCHEME_STYLE = {
@@ -88,7 +89,10 @@ def energy_figure(runs: list[RunHistory]):
     return fig
 
 
-HISTORY_FIGURES = {"rotating-disk": rotating_disk_figure}
+HISTORY_FIGURES = {
+    "rotating-disk": rotating_disk_figure,
+    "orszag-tang": orszag_tang.energy_figure,
+}
 
 
 def history_figure(runs: list[RunHistory]):

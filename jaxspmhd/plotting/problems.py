@@ -6,6 +6,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from jaxspmhd.plotting import orszag_tang
 from jaxspmhd.plotting.figures import profile_figure, shock_tube_figure, sound_wave_figure
 from jaxspmhd.plotting.maps import slice_map
 from jaxspmhd.problems import brio_wu, sod
@@ -79,6 +80,8 @@ def sod_figure(snapshot):
 
     return shock_tube_figure(snapshot, sod.exact_profiles, title="Sod shock tube (3D)")
 
+
+REFERENCE_FIGURES = {"orszag-tang": orszag_tang.density_figure}
 
 FIGURES = {
     "orszag-tang": orszag_tang_figure,
