@@ -90,3 +90,19 @@ def test_total_energy_error_bounded(cloud, request):
     # The pair sums conserve energy exactly; what remains is the O(dt^2) error of KDK
     # with a global adaptive step in strongly dissipative flows (docs/validation.md).
     assert drift < 2e-3, f"{cloud}: relative total energy change {drift:.2e} in 100 steps"
+
+
+def test_energy_budget_of_inviscid_hydro_sums_to_zero():
+    """The budget's terms for SPH hydrodynamics without dissipation: the grad-h force
+    and du/dt are conjugate, so the kinetic and thermal rates cancel to round-off."""
+    import jaxspmhd as jsm
+    from jaxspmhd.studies.energy_budget import energy_budget
+
+    setup = jsm.build_setup(
+        "sound-wave", n=8, dtype="float64", amplitude=0.05, alpha=0.0, alpha_u=0.0
+    )
+    budget = energy_budget(setup, setup.state)
+    scale = abs(budget["dE_kin_hydro"])
+    assert scale > 1e-6  # the wave exchanges kinetic and thermal energy
+    assert abs(budget["dE_tot"]) < 1e-12 * max(scale, 1.0)
+    assert budget["dE_mag"] == 0.0 and budget["dE_kin_lorentz"] == 0.0

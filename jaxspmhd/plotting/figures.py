@@ -142,9 +142,6 @@ def plot_run(run_dir, references: bool = True) -> list[Path]:
     last = load_for_plot(snapshots[-1])
     if problem in FIGURES:
         _save(FIGURES[problem](last), run_dir / f"{problem}.png", written)
-    if references and problem in REFERENCE_FIGURES:
-        figure = REFERENCE_FIGURES[problem](last, run_dir)
-        _save(figure, run_dir / f"{problem}_reference.png", written)
     diag_path = run_dir / "diagnostics.csv"
     if diag_path.exists():
         _save(
@@ -157,4 +154,8 @@ def plot_run(run_dir, references: bool = True) -> list[Path]:
             _save(
                 history([RunHistory(run_dir)]), run_dir / f"{problem}_history.png", written
             )
+    # After the history figure, whose reference times include the last snapshot's.
+    if references and problem in REFERENCE_FIGURES:
+        figure = REFERENCE_FIGURES[problem](last, run_dir)
+        _save(figure, run_dir / f"{problem}_reference.png", written)
     return written

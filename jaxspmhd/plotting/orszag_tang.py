@@ -29,11 +29,15 @@ def grid_reference(times, cache_dir, cells: int = REFERENCE_CELLS):
     path = Path(cache_dir) / f"reference_mhd2d_{cells}.npz"
     if path.exists():
         data = np.load(path)
-        if np.allclose(data["t"], times):
+        cached = np.asarray(data["t"])
+        found = [np.flatnonzero(np.abs(cached - t) < 1e-9) for t in times]
+        if all(len(f) for f in found):
             dx = 1.0 / cells
             return [
-                mhd2d.Grid2D(t, w, np.zeros(w.shape[1:]), dx)
-                for t, w in zip(data["t"], data["w"], strict=True)
+                mhd2d.Grid2D(
+                    float(cached[f[0]]), data["w"][f[0]], np.zeros((cells, cells)), dx
+                )
+                for f in found
             ]
     grids = mhd2d.orszag_tang(cells, times[-1], times=times[:-1])
     with io.atomic_path(path) as tmp, open(tmp, "wb") as f:

@@ -1,0 +1,81 @@
+"""Where the total energy goes: the instantaneous rate of each energy of a state, term
+by term, from the scheme's own rates.
+
+dE_kin/dt = sum m v . a, split into the hydrodynamic and the Lorentz part (the rates
+with the Lorentz force off and on); dE_therm/dt = sum m du/dt; dE_mag/dt is the time
+derivative of E_mag = sum m |B|^2 / (2 rho) along the step's own rates, by forward mode
+(``jax.jvp``) through the density solve and the scheme's field (curl and smoothing for
+the vector potential): positions moving with v, the evolved field with its rate. The
+sum of the three is the rate at which the discretisation gains or loses energy; the
+magnetic rate plus the Lorentz work is the part that the induction and the force do not
+exchange. Run as ``python -m jaxspmhd.studies.energy_budget SNAPSHOT``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import jax
+import jax.numpy as jnp
+
+from jaxspmhd.integration.rates import compute_rates, density_of
+from jaxspmhd.neighbours.lists import build_neighbour_list
+from jaxspmhd.problems.restart import setup_from_snapshot
+from jaxspmhd.sph.mhd import magnetic_energy
+
+
+def energy_budget(setup, state) -> dict[str, float]:
+    """The energy rates of ``state`` (a state of ``setup``'s run), as floats."""
+    config, scheme, params = setup.config, setup.scheme, setup.params
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
+    )
+    rates = compute_rates(config, params, state, nbr, state.time, scheme)
+    without = compute_rates(
+        config.replace(lorentz_force=False), params, state, nbr, state.time, scheme
+    )
+    m = state.mass
+
+    def work(acc):
+        return jnp.sum(m * jnp.sum(state.velocity * acc, axis=-1))
+
+    def e_mag(position, magnetic):
+        moved = state.replace(position=position, magnetic=magnetic)
+        dens = density_of(config, moved, nbr)
+        field = scheme.field(config, params, moved, dens, nbr)
+        return magnetic_energy(m, dens.density, field.force_field)
+
+    _, d_mag = jax.jvp(
+        e_mag,
+        (state.position, state.magnetic),
+        (state.velocity, rates.magnetic_rate),
+    )
+    lorentz = work(rates.acceleration - without.acceleration)
+    out = {
+        "t": state.time,
+        "dE_kin_hydro": work(without.acceleration),
+        "dE_kin_lorentz": lorentz,
+        "dE_therm": jnp.sum(m * rates.energy_rate),
+        "dE_mag": d_mag,
+        "dE_mag_plus_lorentz_work": d_mag + lorentz,
+    }
+    out["dE_tot"] = out["dE_kin_hydro"] + lorentz + out["dE_therm"] + d_mag
+    return {k: float(v) for k, v in out.items()}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("snapshot")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="change an option"
+    )
+    args = parser.parse_args(argv)
+    overrides = dict(pair.split("=", 1) for pair in args.set)
+    setup, state, _ = setup_from_snapshot(args.snapshot, **overrides)
+    print(json.dumps(energy_budget(setup, state), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
