@@ -32,6 +32,7 @@ class RunHistory:
         self.columns = io.read_diagnostics(diag)
         meta = json.loads((self.run_dir / "run.json").read_text())
         self.problem = meta.get("problem", "custom")
+        self.options = {**meta.get("options", {}), **meta.get("parameters", {})}
         self.scheme = meta.get("scheme") or meta.get("options", {}).get("scheme", "")
         name = self.run_dir.name
         self.label = f"{self.scheme} ({name})" if self.scheme else name
@@ -73,6 +74,59 @@ def rotating_disk_figure(runs: list[RunHistory]):
     return fig
 
 
+# Within 0.3% of the converged 53.4 at eta = 0.04 (docs/validation.md); about 20 s.
+REFERENCE_TRUNCATION = 32
+
+
+def reference_energy_rate(eta: float, u0: float, truncation: int | None = None) -> float:
+    """The Fourier-Galerkin E_B growth rate 2 sigma of the fastest mode of the unit box
+    (k_z = 6 pi and 8 pi, even class; :mod:`jaxspmhd.reference.roberts`)."""
+    truncation = truncation or REFERENCE_TRUNCATION
+    from jaxspmhd.reference import roberts
+
+    return 2.0 * max(
+        roberts.growth_rate(kz, eta, u0, truncation=truncation, intervals=20).sigma
+        for kz in (6.0 * np.pi, 8.0 * np.pi)
+    )
+
+
+def roberts_flow_figure(runs: list[RunHistory]):
+    """Paper Fig. 3: the magnetic energy against time, each run normalised to its first
+    output, with the reference's growth rate for the 3D flow (a line through the first
+    3D run's start) and zero growth (the planar flow must decay)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    drawn = False
+    for i, run in enumerate(runs):
+        d = run.columns
+        planar = str(run.options.get("planar", False)).lower() == "true"
+        style = dict(run.style(i))
+        if planar:
+            style["ls"] = ":"
+        label = f"{run.scheme}, {'planar' if planar else '3D'} ({run.run_dir.name})"
+        ax.semilogy(d["t"], d["E_mag"] / d["E_mag"][0], label=label, **style)
+        if not planar and not drawn:
+            rate = reference_energy_rate(
+                float(run.options["eta"]), float(run.options["flow_speed"])
+            )
+            t = np.asarray(d["t"])
+            ax.semilogy(
+                t,
+                np.exp(rate * (t - t[0])),
+                color="0.5",
+                lw=3,
+                alpha=0.5,
+                label=f"reference, E_B rate {rate:.1f}",
+            )
+            drawn = True
+    ax.axhline(1.0, color="0.6", lw=0.8)
+    ax.set_xlabel("t")
+    ax.set_ylabel(r"$E_B / E_B(0)$")
+    ax.set_title("Kinematic Roberts flow, Rm = 200")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig
+
+
 def energy_figure(runs: list[RunHistory]):
     """Magnetic energy and relative total-energy change against time."""
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
@@ -91,6 +145,7 @@ def energy_figure(runs: list[RunHistory]):
 
 HISTORY_FIGURES = {
     "rotating-disk": rotating_disk_figure,
+    "roberts-flow": roberts_flow_figure,
     "orszag-tang": orszag_tang.energy_figure,
 }
 

@@ -31,6 +31,7 @@ Reference: :mod:`jaxspmhd.reference.roberts`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import jax.numpy as jnp
@@ -65,7 +66,11 @@ class RobertsFlow:
     def __call__(self, position, time, params):
         x, y = position[:, 0], position[:, 1]
         kx, ky = self.k * x, self.k * y
-        vz = jnp.zeros_like(x) if self.planar else jnp.cos(kx) * jnp.cos(ky) / np.sqrt(2.0)
+        # math.sqrt, a Python float: a numpy scalar would make a float32 run's velocity
+        # float64 once x64 is enabled.
+        vz = (
+            jnp.zeros_like(x) if self.planar else jnp.cos(kx) * jnp.cos(ky) / math.sqrt(2.0)
+        )
         v = jnp.stack([-jnp.sin(ky) * jnp.cos(kx), jnp.sin(kx) * jnp.cos(ky), vz], axis=-1)
         return params.flow_speed * v
 
