@@ -80,11 +80,8 @@ def slice_map(
 
 
 def _period(snapshot: dict) -> np.ndarray | None:
-    """The box's periods (inf along open axes) when the snapshot says it is periodic."""
+    """The box's periods when every axis is periodic, else None (open)."""
     box = snapshot.get("box")
-    if box is None or not any(box["periodic"]):
-        return None
-    size = np.asarray(box["size"], dtype=np.float64)
-    if not all(box["periodic"]):
+    if box is None or not all(box["periodic"]):
         return None  # cKDTree's boxsize needs every axis periodic
-    return size
+    return np.asarray(box["size"], dtype=np.float64)

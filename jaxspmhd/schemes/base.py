@@ -169,6 +169,22 @@ def diffusion_pair(a, b, geom, q_ab):
     return coeff * q_ab, coeff * jnp.sum(b_ab * b_ab, axis=0)
 
 
+def add_dissipation(rate, params, dens, lap, resistive):
+    """The rate of the evolved field (N, 3) with the sums of :func:`diffusion_pair`
+    (``lap``) and :func:`resistive_pair` (``resistive``) added where they were summed
+    (None: not), and the heating they give: (rate, du/dt)."""
+    heat = []
+    if lap is not None:
+        eta = jnp.broadcast_to(params.eta, dens.density.shape)
+        rate = rate + (2.0 * eta * dens.density)[:, None] * lap[0]
+        heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
+    if resistive is not None:
+        rate = rate + dens.density[:, None] * resistive[0]
+        heat.append(resistive[1])
+    heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(dens.density)
+    return rate, heating
+
+
 def resistive_pair(a, b, geom, q_ab):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with

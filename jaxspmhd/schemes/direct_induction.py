@@ -16,6 +16,7 @@ from jaxspmhd.schemes.base import (
     SWITCH,
     InductionRates,
     MagneticField,
+    add_dissipation,
     check_flags,
     diffusion_pair,
     field_loop,
@@ -137,15 +138,7 @@ class DirectInduction:
         induction, psi_grad, div, lap, resistive = sums
         norm = dens.omega * dens.density
         db = -induction / norm[:, None] - dens.density[:, None] * psi_grad
-        heat = []
-        if lap is not None:
-            eta = jnp.broadcast_to(params.eta, dens.density.shape)
-            db = db + (2.0 * eta * dens.density)[:, None] * lap[0]
-            heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
-        if resistive is not None:
-            db = db + dens.density[:, None] * resistive[0]
-            heat.append(resistive[1])
-        heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(state.cleaning)
+        db, heating = add_dissipation(db, params, dens, lap, resistive)
         divergence = -div / norm if field.divergence is None else field.divergence
         c_h = params.cleaning_speed * fast
         dw = (

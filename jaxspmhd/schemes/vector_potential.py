@@ -18,6 +18,7 @@ from jaxspmhd.schemes.base import (
     InductionRates,
     MagneticField,
     _has_linear_part,
+    add_dissipation,
     check_flags,
     diffusion_pair,
     field_loop,
@@ -209,20 +210,11 @@ class VectorPotential:
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
         rate, div, lap, resistive = sums
         gradient = self._gradient(state.magnetic.dtype)
-        eta = jnp.broadcast_to(params.eta, dens.density.shape)
         norm = dens.omega * dens.density
         div_a = -div / norm
-        da = -rate / norm[:, None]
-        heat = []
-        if lap is not None:
-            da = da + (2.0 * eta * dens.density)[:, None] * lap[0]
-            heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
-        if resistive is not None:
-            # Heating from the B differences: the Ohmic loss of the same diffusion to
-            # leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
-            da = da + dens.density[:, None] * resistive[0]
-            heat.append(resistive[1])
-        heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(state.cleaning)
+        # The resistivity's heating comes from the B differences: the Ohmic loss of the
+        # same diffusion to leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
+        da, heating = add_dissipation(-rate / norm[:, None], params, dens, lap, resistive)
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v (particles at rest: G x
         # stays).
