@@ -129,7 +129,7 @@ def plot_run(run_dir, references: bool = True) -> list[Path]:
     """Write the problem figure of the last snapshot, the diagnostics figure, the
     problem's history figure and, with ``references``, the figures against a reference
     that must first be computed (the Orszag-Tang grid solution: a minute or two)."""
-    from jaxspmhd.plotting.history import HISTORY_FIGURES, RunHistory
+    from jaxspmhd.plotting.history import HISTORY_FIGURES, NEEDS_REFERENCE, RunHistory
     from jaxspmhd.plotting.problems import FIGURES, REFERENCE_FIGURES
 
     run_dir = Path(run_dir)
@@ -150,7 +150,7 @@ def plot_run(run_dir, references: bool = True) -> list[Path]:
             written,
         )
         history = HISTORY_FIGURES.get(problem)
-        if history is not None and (references or problem != "orszag-tang"):
+        if history is not None and (references or problem not in NEEDS_REFERENCE):
             _save(
                 history([RunHistory(run_dir)]), run_dir / f"{problem}_history.png", written
             )

@@ -143,6 +143,9 @@ def energy_figure(runs: list[RunHistory]):
     return fig
 
 
+# The history figures that first compute a reference solution (a minute or more).
+NEEDS_REFERENCE = frozenset({"orszag-tang"})
+
 HISTORY_FIGURES = {
     "rotating-disk": rotating_disk_figure,
     "roberts-flow": roberts_flow_figure,
