@@ -146,3 +146,36 @@ def test_roberts_flow_compare_draws_the_reference_rate(tmp_path, monkeypatch):
     )
     assert f"reference, E_B rate {rate:.1f}" in labels
     assert "vector-potential, planar (planar_true)" in labels
+
+
+def test_brio_wu_compare_overlays_the_final_profiles(tmp_path):
+    """Paper Fig. 2's analogue: the two schemes' final profiles in one figure, each
+    field's panel with the HLLD reference and one binned line per run, and the run's
+    binned L1 written in the panel (recomputed here from the snapshot)."""
+    from jaxspmhd.plotting import history
+    from jaxspmhd.problems import brio_wu
+    from jaxspmhd.run import io
+
+    dirs = []
+    for scheme in ("vector-potential", "direct-induction"):
+        out = tmp_path / scheme
+        argv = ["run", "brio-wu", "--n", "8", "--t-end", "0.01"]
+        argv += ["--scheme", scheme, "--set", "n_outputs=1", "--out", str(out)]
+        assert main([*argv, "--quiet"]) == 0
+        assert (out / "brio-wu.png").stat().st_size > 10_000
+        dirs.append(out)
+    figure_path = tmp_path / "fig2.png"
+    assert main(["plot", "--compare", *map(str, dirs), "--out", str(figure_path)]) == 0
+    assert figure_path.stat().st_size > 10_000
+    runs = [history.RunHistory(d) for d in dirs]
+    snapshots = [load_for_plot(io.list_snapshots(d)[-1]) for d in dirs]
+    figure = history.shock_tubes.profiles_figure(
+        snapshots, "brio-wu", [r.label for r in runs]
+    )
+    panels = [ax for ax in figure.axes if ax.lines]
+    assert len(panels) == 5 and all(len(ax.lines) == 5 for ax in panels)
+    snap = snapshots[1]
+    x, values = brio_wu.sph_profiles(snap, snap["pressure"])
+    l1 = brio_wu.l1_errors(x, values, snap["time"], binned=True)["vy"]
+    assert f"L1 {l1:.3g}" in [text.get_text() for text in panels[2].texts]
+    assert [line.get_label() for line in panels[2].lines][2::2] == [r.label for r in runs]

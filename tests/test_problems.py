@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from jaxspmhd import build_setup, run
-from jaxspmhd.problems.sod import density_l1_error
+from jaxspmhd.problems.sod import density_l1_error, exact_profiles
 from jaxspmhd.problems.sound_wave import wave_phase
 from jaxspmhd.reference.riemann import exact_riemann, star_state
 
@@ -23,25 +23,42 @@ def test_exact_riemann_solver_matches_toro():
     assert p[1] == pytest.approx(p_star) and u[2] == pytest.approx(u_star)
 
 
-def sod_l1(n):
+def sod_state(n):
     setup = build_setup("sod", n=n, n_outputs=1)
     state = run(setup, None, progress=False).state
-    gamma = float(setup.params.gamma)
-    return density_l1_error(state.position, state.density, float(state.time), gamma)
+    return state, float(setup.params.gamma)
 
 
-def test_sod_density_l1_at_n32():
-    # Measured 0.0170 (Wendland C4, h_fact 1.6, 32 particles per unit length left).
-    err = sod_l1(32)
-    assert err < 0.02, f"Sod L1(rho) over -0.5 <= x <= 0.5 = {err:.4f} at n = 32"
+def sod_l1(state, gamma, binned=True):
+    t = float(state.time)
+    return density_l1_error(state.position, state.density, t, gamma, binned=binned)
+
+
+def test_sod_density_and_plateau_pressure_at_n32():
+    # Measured at n = 32 (M6 quintic, h_fact 1.2): binned L1(rho) 0.0282 (per particle
+    # 0.0212); the plateau behind the rarefaction at P 0.2971 against the exact
+    # p* = 0.2939 (+1.1%). Wendland C4 at h_fact 1.6 kept it at 0.328 (+11%).
+    from jaxspmhd.core import eos
+
+    state, gamma = sod_state(32)
+    err = sod_l1(state, gamma)
+    assert err < 0.035, f"Sod binned L1(rho) = {err:.4f} at n = 32"
+    x = np.asarray(state.position)[:, 0]
+    plateau = (x > 0.03) & (x < 0.12)
+    setup = build_setup("sod", n=32)
+    p = np.asarray(
+        eos.pressure(setup.config, setup.params, state.density, state.internal_energy)
+    )
+    p_star = float(exact_profiles(np.array([0.08]), float(state.time), gamma)[2][0])
+    assert abs(np.mean(p[plateau]) / p_star - 1) < 0.03, (np.mean(p[plateau]), p_star)
 
 
 @pytest.mark.slow
-def test_sod_density_l1_converges():
-    errs = {n: sod_l1(n) for n in (32, 48, 64)}
-    print("Sod L1(rho):", errs)
-    assert errs[32] > errs[48] > errs[64], errs
-    assert errs[64] < 0.75 * errs[32], errs
+def test_sod_density_l1_converges_to_one_percent_at_the_default():
+    errs = {n: sod_l1(*sod_state(n)) for n in (48, 96, 160)}
+    print("Sod binned L1(rho):", errs)
+    assert errs[48] > errs[96] > errs[160], errs
+    assert errs[160] <= 0.01, errs
 
 
 def test_sound_wave_phase_speed_within_one_percent():

@@ -31,56 +31,6 @@ def load_for_plot(path) -> dict:
     return snap
 
 
-def shock_tube_figure(snap, exact_profiles, title: str):
-    """rho, v_x, P, u against x, with the exact solution, over -0.5 <= x <= 0.5."""
-    t = snap["time"]
-    gamma = float(snap["parameters"]["gamma"])
-    x = snap["position"][:, 0]
-    sel = (x >= -0.5) & (x <= 0.5)
-    xs = np.linspace(-0.5, 0.5, 1001)
-    exact = exact_profiles(xs, t, gamma)
-    sph = (
-        snap["density"],
-        snap["velocity"][:, 0],
-        snap["pressure"],
-        snap["internal_energy"],
-    )
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
-    for ax, label, ours, ref in zip(
-        axes.flat, (r"$\rho$", r"$v_x$", r"$P$", r"$u$"), sph, exact, strict=True
-    ):
-        ax.plot(x[sel], ours[sel], ".", ms=1.5, alpha=0.4, label="jaxspmhd")
-        ax.plot(xs, ref, "k-", lw=1, label="exact")
-        ax.set_ylabel(label)
-    for ax in axes[1]:
-        ax.set_xlabel("x")
-    axes[0, 0].legend(loc="upper right", markerscale=6)
-    fig.suptitle(f"{title}, t = {t:.3g}")
-    fig.tight_layout()
-    return fig
-
-
-def profile_figure(x, values, x_ref, reference, labels, ref_label, title, t):
-    """Profiles against x with a reference curve, one panel per field, -0.5 <= x <= 0.5."""
-    keys = list(labels)
-    cols = 3 if len(keys) > 4 else 2
-    rows = int(np.ceil(len(keys) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.2 * rows), sharex=True)
-    sel = (x >= -0.5) & (x <= 0.5)
-    ref_sel = (x_ref >= -0.5) & (x_ref <= 0.5)
-    for ax, key in zip(axes.flat, keys, strict=False):
-        ax.plot(x[sel], values[key][sel], ".", ms=1.5, alpha=0.4, label="jaxspmhd")
-        ax.plot(x_ref[ref_sel], reference[key][ref_sel], "k-", lw=1, label=ref_label)
-        ax.set_ylabel(labels[key])
-        ax.set_xlabel("x")
-    for ax in list(axes.flat)[len(keys) :]:
-        ax.axis("off")
-    axes.flat[0].legend(loc="best", markerscale=6)
-    fig.suptitle(f"{title}, t = {t:.3g}")
-    fig.tight_layout()
-    return fig
-
-
 def sound_wave_figure(snap):
     """v_x against x with the linear travelling-wave solution."""
     t = snap["time"]

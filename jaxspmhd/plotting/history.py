@@ -12,7 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxspmhd.plotting import orszag_tang  # noqa: E402
+from jaxspmhd.plotting import orszag_tang, shock_tubes  # noqa: E402
+from jaxspmhd.plotting.figures import load_for_plot  # noqa: E402
 from jaxspmhd.run import io  # noqa: E402
 
 SCHEME_STYLE = {
@@ -159,13 +160,19 @@ def history_figure(runs: list[RunHistory]):
 
 
 def compare_runs(run_dirs, out=None) -> Path:
-    """One figure overlaying the diagnostics of ``run_dirs`` (the same problem), written
+    """One figure overlaying the diagnostics of ``run_dirs`` (the same problem; for a
+    shock tube, the final profiles), written
     to ``out`` (default ``compare_PROBLEM.png`` beside the first run directory)."""
     runs = [RunHistory(d) for d in run_dirs]
     problems = sorted({r.problem for r in runs})
     if len(problems) > 1:
         raise ValueError(f"plot --compare: the runs are of different problems: {problems}")
-    fig = history_figure(runs)
+    if problems[0] in shock_tubes.PROBLEMS:
+        # A shock tube's result is its final profile: overlay the last snapshots.
+        last = [load_for_plot(io.list_snapshots(r.run_dir)[-1]) for r in runs]
+        fig = shock_tubes.profiles_figure(last, problems[0], [r.label for r in runs])
+    else:
+        fig = history_figure(runs)
     path = Path(out) if out else runs[0].run_dir.parent / f"compare_{problems[0]}.png"
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -6,10 +6,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from jaxspmhd.plotting import orszag_tang
-from jaxspmhd.plotting.figures import profile_figure, shock_tube_figure, sound_wave_figure
+from jaxspmhd.plotting import orszag_tang, shock_tubes
+from jaxspmhd.plotting.figures import sound_wave_figure
 from jaxspmhd.plotting.maps import slice_map
-from jaxspmhd.problems import brio_wu, sod
 
 
 def orszag_tang_figure(snapshot):
@@ -60,25 +59,13 @@ def rotating_disk_figure(snapshot):
 
 
 def brio_wu_figure(snapshot):
-
-    x, values = brio_wu.sph_profiles(snapshot, snapshot["pressure"])
-    xr, ref = brio_wu.reference_profiles(snapshot["time"])
-    labels = {"rho": r"$\rho$", "vx": r"$v_x$", "vy": r"$v_y$", "By": r"$B_y$", "p": r"$P$"}
-    return profile_figure(
-        x,
-        values,
-        xr,
-        ref,
-        labels,
-        "1D HLLD grid",
-        f"Brio-Wu (3D, {snapshot['parameters']['scheme']})",
-        snapshot["time"],
-    )
+    """rho, v_x, v_y, B_y and P against x with the 1D HLLD solution (paper Fig. 2)."""
+    return shock_tubes.profiles_figure([snapshot], "brio-wu")
 
 
 def sod_figure(snapshot):
-
-    return shock_tube_figure(snapshot, sod.exact_profiles, title="Sod shock tube (3D)")
+    """rho, v_x, P and u against x with the exact Riemann solution."""
+    return shock_tubes.profiles_figure([snapshot], "sod")
 
 
 REFERENCE_FIGURES = {"orszag-tang": orszag_tang.density_figure}

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from jaxspmhd.problems import profiles
 from jaxspmhd.problems.base import Problem, Setup, make_setup, t_end_option
 from jaxspmhd.problems.sod import ShockTubeOptions, shock_tube_state
 from jaxspmhd.reference import mhd1d
@@ -92,12 +93,14 @@ def sph_profiles(snap_or_state, pressure):
     }
 
 
-def l1_errors(x, values, t, lo=-0.5, hi=0.5):
-    """Mean |SPH - reference| over particles with lo <= x <= hi, per field."""
+def l1_errors(x, values, t, lo=-0.5, hi=0.5, *, binned: bool = False):
+    """L1 error of each field on lo <= x <= hi against the HLLD solution: the mean over
+    particles, or with ``binned`` over 200 equal bins
+    (:mod:`jaxspmhd.problems.profiles`)."""
     xr, ref = reference_profiles(t)
-    sel = (x >= lo) & (x <= hi)
+    measure = profiles.binned_l1 if binned else profiles.particle_l1
     return {
-        k: float(np.mean(np.abs(values[k][sel] - np.interp(x[sel], xr, ref[k]))))
+        k: measure(x, values[k], lambda xs, k=k: np.interp(xs, xr, ref[k]), lo, hi)
         for k in FIELDS
     }
 

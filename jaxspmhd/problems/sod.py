@@ -16,6 +16,7 @@ import numpy as np
 
 from jaxspmhd.core.box import Box
 from jaxspmhd.core.options import option
+from jaxspmhd.problems import profiles
 from jaxspmhd.problems.base import (
     Problem,
     Setup,
@@ -44,17 +45,27 @@ class ShockTubeOptions:
 
 @dataclass(frozen=True)
 class SodOptions(ShockTubeOptions):
-    """Options of the Sod shock tube."""
+    """Options of the Sod shock tube: n = 160 by default, where the density's 200-bin
+    L1 is 8.7e-3 (docs/validation.md)."""
 
+    n: int = option(
+        int,
+        160,
+        "particles per unit length in the dense (left) state",
+        low=4,
+        multiple_of=2,
+    )
     t_end: float = t_end_option(0.2)
 
 
 SHARED_DEFAULTS = {
-    # A cubic lattice stretched 2:1 by the rarefaction leaves the cubic spline (h_fact
-    # 1.2) with a resolution-independent plateau error; Wendland C4 with h_fact 1.6
-    # (137 neighbours, no pairing instability) converges (docs/validation.md).
-    "kernel": "wendland-c4",
-    "h_fact": 1.6,
+    # The rarefaction stretches the cubic lattice about 2:1 along x. Wendland C4 at
+    # h_fact 1.6 overestimates the density of such a lattice by 2.5%, and the plateau
+    # behind the rarefaction then keeps a pressure 11% above the exact one at every
+    # resolution; the M6 quintic at h_fact 1.2 (0.4%) converges to it
+    # (docs/validation.md).
+    "kernel": "quintic",
+    "h_fact": 1.2,
     "gamma": 5.0 / 3.0,
     "alpha": 1.0,
     "alpha_u": 1.0,
@@ -114,12 +125,20 @@ def exact_profiles(x, t, gamma):
     return rho, v, p, p / ((gamma - 1.0) * rho)
 
 
-def density_l1_error(position, density, t, gamma, lo=-0.5, hi=0.5) -> float:
-    """Mean |rho_SPH - rho_exact| over particles with lo <= x <= hi."""
+def density_l1_error(
+    position, density, t, gamma, lo=-0.5, hi=0.5, *, binned: bool = False
+) -> float:
+    """L1 error of the density on lo <= x <= hi against the exact solution: the mean
+    over particles, or with ``binned`` over 200 equal bins
+    (:mod:`jaxspmhd.problems.profiles`)."""
     x = np.asarray(position)[:, 0]
-    sel = (x >= lo) & (x <= hi)
-    exact = exact_profiles(x[sel], t, gamma)[0]
-    return float(np.mean(np.abs(np.asarray(density)[sel] - exact)))
+
+    def exact(xs):
+        return exact_profiles(xs, t, gamma)[0]
+
+    if binned:
+        return profiles.binned_l1(x, density, exact, lo, hi)
+    return profiles.particle_l1(x, density, exact, lo, hi)
 
 
 PROBLEM = Problem(

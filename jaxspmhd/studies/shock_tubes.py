@@ -1,0 +1,82 @@
+"""Shock-tube errors against their references at several resolutions: the Sod tube's
+density against the exact Riemann solution, the Brio-Wu tube's rho, v_x, v_y, B_y and P
+against the 1D HLLD grid solution, each as the per-particle and the 200-bin L1 over
+-0.5 <= x <= 0.5 (:mod:`jaxspmhd.problems.profiles`), with the wall time of the run.
+
+Run as ``python -m jaxspmhd.studies.shock_tubes brio-wu --n 48 96 192 [--scheme ...]
+[--set key=value ...]``; one JSON line per resolution.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from typing import Any
+
+import numpy as np
+
+from jaxspmhd.core import eos
+from jaxspmhd.problems import brio_wu, build_setup, sod
+from jaxspmhd.run.driver import Run
+
+
+def shock_tube_errors(problem: str, **options: Any) -> dict[str, Any]:
+    """Run ``problem`` ('sod' or 'brio-wu') to its end time with ``options`` and return
+    its L1 errors (``particle`` and ``binned``, per field), the particle count, the
+    number of steps and the wall time in seconds (compilation included)."""
+    setup = build_setup(problem, n_outputs=1, **options)
+    start = time.perf_counter()
+    result = Run(setup, None, progress=False).execute()
+    wall = time.perf_counter() - start
+    state = result.state
+    t = float(state.time)
+    if problem == "sod":
+        gamma = float(setup.params.gamma)
+        errors = {
+            measure: {
+                "rho": sod.density_l1_error(
+                    state.position, state.density, t, gamma, binned=measure == "binned"
+                )
+            }
+            for measure in ("particle", "binned")
+        }
+    elif problem == "brio-wu":
+        p = eos.pressure(setup.config, setup.params, state.density, state.internal_energy)
+        x, values = brio_wu.sph_profiles(state, p)
+        errors = {
+            measure: brio_wu.l1_errors(x, values, t, binned=measure == "binned")
+            for measure in ("particle", "binned")
+        }
+    else:
+        raise ValueError(f"problem must be 'sod' or 'brio-wu', got {problem!r}")
+    return {
+        "problem": problem,
+        **{k: v for k, v in options.items()},
+        "particles": int(np.asarray(state.position).shape[0]),
+        "steps": int(result.steps),
+        "wall_s": round(wall, 1),
+        **errors,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("problem", choices=("sod", "brio-wu"))
+    parser.add_argument("--n", type=int, nargs="+", default=[48])
+    parser.add_argument("--scheme", default=None)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args(argv)
+    extra: dict[str, Any] = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        extra[key] = value
+    if args.scheme:
+        extra["scheme"] = args.scheme
+    for n in args.n:
+        row = shock_tube_errors(args.problem, n=n, **extra)
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
