@@ -15,6 +15,8 @@ nav:
       - Quick start: notebooks/quickstart.ipynb
       - Roberts-flow sensitivity: notebooks/roberts_sensitivity.ipynb
       - Rotating disk: notebooks/rotating_disk.ipynb
+      - Brio-Wu shock tube: notebooks/brio_wu.ipynb
+      - Orszag-Tang vortex: notebooks/orszag_tang.ipynb
 plugins:
   - search
   - mkdocstrings:

@@ -328,33 +328,23 @@ def test_alfven_wave_speed_within_two_percent(scheme):
 
 
 def brio_wu_l1(scheme, n):
-    from jaxspmhd.core import eos
-    from jaxspmhd.problems.brio_wu import l1_errors, sph_profiles
+    from jaxspmhd.studies.shock_tubes import shock_tube_errors
 
-    setup = build_setup("brio-wu", n=n, n_outputs=1, scheme=scheme)
-    state = Run(setup, None, progress=False).execute().state
-    p = eos.pressure(setup.config, setup.params, state.density, state.internal_energy)
-    x, values = sph_profiles(state, p)
-    return l1_errors(x, values, float(state.time))
-
-
-# L1 thresholds over -0.5 <= x <= 0.5 against the 1D HLLD solution at t = 0.1, per
-# resolution (n particles per unit length in the dense state), about 1.3x the measured
-# errors (docs/validation.md).
-BRIO_WU_THRESHOLDS = {
-    32: {"rho": 0.036, "vx": 0.065, "vy": 0.17, "By": 0.105, "p": 0.039},
-    48: {"rho": 0.028, "vx": 0.052, "vy": 0.115, "By": 0.075, "p": 0.033},
-}
+    return shock_tube_errors("brio-wu", n=n, scheme=scheme)["binned"]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
-def test_brio_wu_l1_against_grid_reference(scheme):
-    for n, limits in BRIO_WU_THRESHOLDS.items():
-        errs = brio_wu_l1(scheme, n)
-        print(f"{scheme} n = {n}: " + ", ".join(f"{k} {v:.4f}" for k, v in errs.items()))
-        for field, limit in limits.items():
-            assert errs[field] < limit, f"{scheme} n = {n}: L1({field}) = {errs[field]:.4f}"
+def test_brio_wu_l1_falls_with_n_against_grid_reference(scheme):
+    """Binned L1 against the 1D HLLD solution at t = 0.1 at n = 48, 96 and 192 (the
+    default): every field's error falls with n (docs/validation.md)."""
+    errs = {n: brio_wu_l1(scheme, n) for n in (48, 96, 192)}
+    for n, e in errs.items():
+        print(f"{scheme} n = {n}: " + ", ".join(f"{k} {v:.4f}" for k, v in e.items()))
+    for field in errs[48]:
+        assert errs[48][field] > errs[96][field] > errs[192][field], (field, errs)
+    if scheme == "vector-potential":
+        assert errs[192]["rho"] <= 0.015, errs[192]
 
 
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])

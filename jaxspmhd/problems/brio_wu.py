@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from jaxspmhd.core.options import option
 from jaxspmhd.problems import profiles
 from jaxspmhd.problems.base import Problem, Setup, make_setup, t_end_option
 from jaxspmhd.problems.sod import ShockTubeOptions, shock_tube_state
@@ -26,8 +27,17 @@ BX = mhd1d.BRIO_WU_BX
 
 @dataclass(frozen=True)
 class BrioWuOptions(ShockTubeOptions):
-    """Options of the Brio-Wu shock tube (the Sod tube's lattice)."""
+    """Options of the Brio-Wu shock tube (the Sod tube's lattice): n = 192 by default,
+    where the vector potential's 200-bin L1 of the density is 0.0118
+    (docs/validation.md)."""
 
+    n: int = option(
+        int,
+        192,
+        "particles per unit length in the dense (left) state",
+        low=4,
+        multiple_of=2,
+    )
     t_end: float = t_end_option(0.1)
 
 
