@@ -106,3 +106,29 @@ def test_energy_budget_of_inviscid_hydro_sums_to_zero():
     assert scale > 1e-6  # the wave exchanges kinetic and thermal energy
     assert abs(budget["dE_tot"]) < 1e-12 * max(scale, 1.0)
     assert budget["dE_mag"] == 0.0 and budget["dE_kin_lorentz"] == 0.0
+
+
+def test_direct_induction_gains_the_work_of_the_divb_correction():
+    """Direct induction's induction equation and stress force nearly cancel in the
+    energy, so with no dissipation the budget's total rate is the work of the
+    -B (div B) correction (not a stress divergence): an Alfven wave on jittered
+    particles with its field components rescaled (div B != 0, v . B not uniform). The
+    rest measured 4.8e-4 of the Lorentz work, the same 7.0e-8 with or without a
+    correction to do work."""
+    import jaxspmhd as jsm
+    from jaxspmhd.studies.energy_budget import energy_budget
+
+    setup = jsm.build_setup(
+        "alfven-wave", scheme="direct-induction", n=8, dtype="float64", resistivity="off"
+    )
+    state = setup.state
+    x = np.asarray(state.position)
+    moved = x + 0.025 * np.random.default_rng(3).uniform(-1, 1, x.shape)
+    state = state.replace(
+        position=np.mod(moved, 1.0), magnetic=state.magnetic * np.array([1.0, 1.3, 0.7])
+    )
+    budget = energy_budget(setup, state)
+    lorentz = abs(budget["dE_kin_lorentz"])
+    assert abs(budget["divb_correction_work"]) > 0.1 * lorentz
+    rest = budget["dE_tot"] - budget["divb_correction_work"]
+    assert abs(rest) < 1e-3 * lorentz, budget

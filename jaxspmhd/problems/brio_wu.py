@@ -14,10 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jaxspmhd.core.options import option
 from jaxspmhd.problems import profiles
 from jaxspmhd.problems.base import Problem, Setup, make_setup, t_end_option
-from jaxspmhd.problems.sod import ShockTubeOptions, shock_tube_state
+from jaxspmhd.problems.sod import ShockTubeOptions, shock_tube_state, tube_resolution
 from jaxspmhd.reference import mhd1d
 
 LEFT = mhd1d.BRIO_WU_LEFT
@@ -31,13 +30,7 @@ class BrioWuOptions(ShockTubeOptions):
     where the vector potential's 200-bin L1 of the density is 0.0118
     (docs/validation.md)."""
 
-    n: int = option(
-        int,
-        192,
-        "particles per unit length in the dense (left) state",
-        low=4,
-        multiple_of=2,
-    )
+    n: int = tube_resolution(192)
     t_end: float = t_end_option(0.1)
 
 

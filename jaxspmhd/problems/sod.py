@@ -31,13 +31,22 @@ LEFT = (1.0, 0.0, 1.0)
 RIGHT = (0.125, 0.0, 0.1)
 
 
+def tube_resolution(default: int):
+    """The option n of a shock tube: particles per unit length on the dense side."""
+    return option(
+        int,
+        default,
+        "particles per unit length in the dense (left) state",
+        low=4,
+        multiple_of=2,
+    )
+
+
 @dataclass(frozen=True)
 class ShockTubeOptions:
     """The lattice of a shock tube: two cubic lattices, dense on the left."""
 
-    n: int = option(
-        int, 48, "particles per unit length in the dense (left) state", low=4, multiple_of=2
-    )
+    n: int = tube_resolution(48)
     width: int = option(
         int, 16, "cross-section in dense lattice spacings", low=2, multiple_of=2
     )
@@ -48,13 +57,7 @@ class SodOptions(ShockTubeOptions):
     """Options of the Sod shock tube: n = 160 by default, where the density's 200-bin
     L1 is 8.7e-3 (docs/validation.md)."""
 
-    n: int = option(
-        int,
-        160,
-        "particles per unit length in the dense (left) state",
-        low=4,
-        multiple_of=2,
-    )
+    n: int = tube_resolution(160)
     t_end: float = t_end_option(0.2)
 
 

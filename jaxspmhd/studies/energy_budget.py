@@ -8,7 +8,9 @@ derivative of E_mag = sum m |B|^2 / (2 rho) along the step's own rates, by forwa
 the vector potential): positions moving with v, the evolved field with its rate. The
 sum of the three is the rate at which the discretisation gains or loses energy; the
 magnetic rate plus the Lorentz work is the part that the induction and the force do not
-exchange. Run as ``python -m jaxspmhd.studies.energy_budget SNAPSHOT``.
+exchange, and ``divb_correction_work`` the part of the Lorentz work done by the
+-B (div B) correction, which is not a stress divergence. Run as
+``python -m jaxspmhd.studies.energy_budget SNAPSHOT``.
 """
 
 from __future__ import annotations
@@ -52,6 +54,12 @@ def energy_budget(setup, state) -> dict[str, float]:
         (state.velocity, rates.magnetic_rate),
     )
     lorentz = work(rates.acceleration - without.acceleration)
+    # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
+    # of a stress, so it does work that no energy term returns: its share of the
+    # Lorentz work, from the rates with the correction off.
+    uncorrected = compute_rates(
+        config, params.replace(divb_correction=0.0), state, nbr, state.time, scheme
+    )
     out = {
         "t": state.time,
         "dE_kin_hydro": work(without.acceleration),
@@ -59,6 +67,7 @@ def energy_budget(setup, state) -> dict[str, float]:
         "dE_therm": jnp.sum(m * rates.energy_rate),
         "dE_mag": d_mag,
         "dE_mag_plus_lorentz_work": d_mag + lorentz,
+        "divb_correction_work": work(rates.acceleration - uncorrected.acceleration),
     }
     out["dE_tot"] = out["dE_kin_hydro"] + lorentz + out["dE_therm"] + d_mag
     return {k: float(v) for k, v in out.items()}
