@@ -26,11 +26,11 @@ def test_exact_riemann_solver_matches_toro():
 def sod_state(n):
     setup = build_setup("sod", n=n, n_outputs=1)
     state = run(setup, None, progress=False).state
-    return state, float(setup.params.gamma)
+    return state, setup
 
 
-def sod_l1(state, gamma, binned=True):
-    t = float(state.time)
+def sod_l1(state, setup, binned=True):
+    t, gamma = float(state.time), float(setup.params.gamma)
     return density_l1_error(state.position, state.density, t, gamma, binned=binned)
 
 
@@ -40,12 +40,12 @@ def test_sod_density_and_plateau_pressure_at_n32():
     # p* = 0.2939 (+1.1%). Wendland C4 at h_fact 1.6 kept it at 0.328 (+11%).
     from jaxspmhd.core import eos
 
-    state, gamma = sod_state(32)
-    err = sod_l1(state, gamma)
+    state, setup = sod_state(32)
+    err = sod_l1(state, setup)
     assert err < 0.035, f"Sod binned L1(rho) = {err:.4f} at n = 32"
     x = np.asarray(state.position)[:, 0]
     plateau = (x > 0.03) & (x < 0.12)
-    setup = build_setup("sod", n=32)
+    gamma = float(setup.params.gamma)
     p = np.asarray(
         eos.pressure(setup.config, setup.params, state.density, state.internal_energy)
     )

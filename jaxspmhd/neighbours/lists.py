@@ -310,7 +310,8 @@ def row_capacity(
     best = int(np.argmin(cost))
     chosen = int(candidates[best]) + headroom * multiple
     limit = len(counts) // 2
-    beyond = int(np.sum(np.maximum(counts - chosen, 0)))
+    # chosen is candidate best + headroom (past the last one nothing spills)
+    beyond = spilled[best + headroom] if best + headroom < len(candidates) else 0
     if beyond > limit:
         # Bimodal counts (a shock tube's two lattices) can make the cheapest K spill
         # more than half a pair per particle, where NeighbourManager grows the rows:

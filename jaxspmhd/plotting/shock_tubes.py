@@ -92,8 +92,10 @@ def profiles_figure(snapshots: list[dict], problem: str, labels: list[str] | Non
             if index == 0:
                 (ref_line,) = ax.plot(fine, ref_fine[key], "k-", lw=1.2, label=ref_label)
             centres, mean = profiles.binned_profile(x, values[key], LO, HI)
-            l1 = float(np.mean(np.abs(mean - reference(centres)[key])))
-            errors[key].append((label, l1, color))
+            if key == keys[0]:
+                ref_bins = reference(centres)  # every field's bins share the centres
+            l1 = float(np.mean(np.abs(mean - ref_bins[key])))
+            errors[key].append((l1, color))
             ax.plot(x[sel], values[key][sel], ".", ms=1.0, alpha=0.15, color=color)
             (line,) = ax.plot(centres, mean, "-", lw=1.0, color=color, label=label)
         if index == 0:
@@ -102,7 +104,7 @@ def profiles_figure(snapshots: list[dict], problem: str, labels: list[str] | Non
     for ax, key in zip(axes.flat, keys, strict=False):
         ax.set_ylabel(fields[key])
         ax.set_xlabel("x")
-        for row, (_, l1, color) in enumerate(errors[key]):
+        for row, (l1, color) in enumerate(errors[key]):
             ax.text(
                 0.02,
                 0.04 + 0.08 * (len(errors[key]) - 1 - row),

@@ -10,6 +10,7 @@ B = curl A = (0.75, -sign(x), 0); the direct-induction scheme starts from that B
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,8 +73,10 @@ def build(options) -> Setup:
     )
 
 
+@functools.lru_cache(maxsize=8)
 def reference_profiles(t, n_cells=2000):
-    """Cell centres and (rho, vx, vy, By, p) of the 1D HLLD grid solution."""
+    """Cell centres and (rho, vx, vy, By, p) of the 1D HLLD grid solution (cached: each
+    error measure and figure of a run at time t asks for the same solve; read only)."""
     x, w = mhd1d.solve_shock_tube(LEFT, RIGHT, BX, mhd1d.BRIO_WU_GAMMA, t, n_cells=n_cells)
     return x, {"rho": w[0], "vx": w[1], "vy": w[2], "By": w[5], "p": w[4]}
 

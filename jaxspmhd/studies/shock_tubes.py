@@ -52,7 +52,7 @@ def shock_tube_errors(problem: str, **options: Any) -> dict[str, Any]:
         raise ValueError(f"problem must be 'sod' or 'brio-wu', got {problem!r}")
     return {
         "problem": problem,
-        **{k: v for k, v in options.items()},
+        **options,
         "particles": int(np.asarray(state.position).shape[0]),
         "steps": int(result.steps),
         "wall_s": round(wall, 1),
