@@ -10,18 +10,9 @@ from pathlib import Path
 
 from jaxspmhd._runtime.allocator import retain_freed_memory
 from jaxspmhd.core.errors import InputError, SimulationError
+from jaxspmhd.core.options import parse_assignments
 
 SCHEMES = ("hydro", "vector-potential", "direct-induction")
-
-
-def _parse_sets(pairs: list[str]) -> dict[str, str]:
-    out = {}
-    for pair in pairs:
-        if "=" not in pair:
-            raise InputError(f"--set expects key=value, got {pair!r}")
-        key, value = pair.split("=", 1)
-        out[key.strip().replace("-", "_")] = value.strip()
-    return out
 
 
 def cmd_list(args) -> int:
@@ -61,7 +52,7 @@ def cmd_run(args) -> int:
     from jaxspmhd.problems.restart import setup_from_snapshot
     from jaxspmhd.run.driver import Run
 
-    overrides = _parse_sets(args.set or [])
+    overrides = parse_assignments(args.set or [])
     if args.t_end is not None:
         overrides["t_end"] = args.t_end
     if args.restart:

@@ -1,5 +1,9 @@
 """The command line end to end: list, run (writes a run directory), plot."""
 
+import sys
+
+import pytest
+
 from jaxspmhd.cli import main
 from jaxspmhd.run import io
 
@@ -80,3 +84,24 @@ def test_batch_writes_a_run_per_member_equal_to_single_runs(tmp_path, capsys):
         np.testing.assert_allclose(state.magnetic_field, alone.magnetic_field, rtol=1e-9)
         np.testing.assert_allclose(state.position, alone.position, rtol=1e-12)
     assert "summary in" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "message"),
+    [
+        ("shock_tubes", ["brio-wu", "--set", "width"], "--set expects key=value"),
+        ("energy_budget", ["missing.hdf5"], "no such file"),
+    ],
+)
+def test_study_scripts_end_bad_input_in_one_line(
+    module, argv, message, monkeypatch, capsys
+):
+    import importlib
+
+    from jaxspmhd.studies._script import run_script
+
+    study = importlib.import_module(f"jaxspmhd.studies.{module}")
+    monkeypatch.setattr(sys, "argv", [module, *argv])
+    assert run_script(study.main, module) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"{module}: error: ") and message in err

@@ -110,3 +110,27 @@ def test_sine_field_is_advected_through_particles_at_rest(scheme):
     assert abs(shift / (SPEED * T_END * k_eff / K) - 1.0) < 2e-5
     assert abs(amplitude / expected_amplitude - 1.0) < 1e-5
     np.testing.assert_allclose(b[:, [0, 2]], 0.0, atol=1e-10)
+
+
+@pytest.mark.parametrize(("seed", "m", "parity"), [("sine", 2, 1), ("dynamo", 3, -1)])
+def test_lattice_keeps_the_seed_kz_and_half_turn_parity(tmp_path, seed, m, parity):
+    """The Roberts flow is independent of z and invariant under the half-turn
+    (x, y) -> (-x, -y); so is the cell-centred lattice. A seed's field must therefore
+    stay on its k_z = 2 pi m (z-spectrum) and keep its half-turn parity, which decides
+    whether it can excite the dynamo (docs/validation.md). 12^3, float64, t = 0.02."""
+    from jaxspmhd.cli import main
+    from jaxspmhd.run import io
+
+    argv = ["run", "roberts-flow", "--n", "12", "--t-end", "0.02", "--dtype", "float64"]
+    argv += ["--set", f"seed={seed}", "--set", "n_outputs=1", "--out", str(tmp_path)]
+    assert main([*argv, "--quiet", "--no-plot"]) == 0
+    state, _ = io.read_snapshot(io.list_snapshots(tmp_path)[-1])
+    n = 12
+    cell = np.round(np.asarray(state.position) * n - 0.5).astype(int) % n
+    b = np.zeros((n, n, n, 3))
+    b[cell[:, 0], cell[:, 1], cell[:, 2]] = np.asarray(state.magnetic_field)
+    power = (np.abs(np.fft.fft(b, axis=2)) ** 2).sum(axis=(0, 1, 3))
+    assert power[[m, n - m]].sum() > (1 - 1e-12) * power.sum()
+    assert np.abs(b).max() > 0.1  # not round-off (dynamo: 0.26, 4 points per wavelength)
+    turned = b[::-1, ::-1] * np.array([-1.0, -1.0, 1.0])  # (-x, -y) on cell centres
+    np.testing.assert_allclose(turned, parity * b, atol=1e-12 * np.abs(b).max())

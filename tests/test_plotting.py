@@ -121,14 +121,12 @@ def test_orszag_tang_figures_against_the_grid_reference(tmp_path):
     assert sum(len(ax.images) for ax in figure.axes) == 2
 
 
-def test_roberts_flow_compare_draws_the_reference_rate(tmp_path, monkeypatch):
-    """Paper Fig. 3's analogue: a 3D and a planar run (8^3, t = 0.02) with the
-    Fourier-Galerkin growth rate drawn beside them (at a coarse truncation here, for
-    speed; the default truncation gives 53.26 against the converged 53.4)."""
+def test_roberts_flow_compare_draws_the_seeded_reference(tmp_path):
+    """Paper Fig. 3's analogue: a 3D and a planar run (8^3, t = 0.02), each with the
+    exact Fourier-Galerkin evolution of its seed drawn beside it."""
     from jaxspmhd.plotting import history
     from jaxspmhd.reference import roberts
 
-    monkeypatch.setattr(history, "REFERENCE_TRUNCATION", 12)
     dirs = []
     for planar in ("false", "true"):
         out = tmp_path / f"planar_{planar}"
@@ -139,13 +137,12 @@ def test_roberts_flow_compare_draws_the_reference_rate(tmp_path, monkeypatch):
     figure_path = tmp_path / "fig3.png"
     assert main(["plot", "--compare", *map(str, dirs), "--out", str(figure_path)]) == 0
     figure = history.roberts_flow_figure([RunHistory(d) for d in dirs])
-    labels = [line.get_label() for line in figure.axes[0].lines]
-    rate = 2 * max(
-        roberts.growth_rate(kz, 0.04, 16 * np.pi, truncation=12, intervals=20).sigma
-        for kz in (6 * np.pi, 8 * np.pi)
-    )
-    assert f"reference, E_B rate {rate:.1f}" in labels
-    assert "vector-potential, planar (planar_true)" in labels
+    lines = {line.get_label(): line for line in figure.axes[0].lines}
+    assert "vector-potential, planar, 8^3 (planar_true)" in lines
+    for flow, planar in (("3D", False), ("planar", True)):
+        t, energy = lines[f"reference, sine seed, {flow}"].get_data()
+        expected = roberts.seeded_energy("sine", t - t[0], 0.04, 16 * np.pi, planar=planar)
+        np.testing.assert_allclose(energy, expected, rtol=1e-6)  # float32 eta, U0
 
 
 def test_brio_wu_compare_overlays_the_final_profiles(tmp_path):

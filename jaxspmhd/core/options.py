@@ -171,3 +171,15 @@ def describe(specs: Mapping[str, Option]) -> list[str]:
         f"{name:<{width}}  = {_show(spec.default):<12} ({spec.valid_values()}) {spec.help}"
         for name, spec in specs.items()
     ]
+
+
+def parse_assignments(pairs: list[str], flag: str = "--set") -> dict[str, str]:
+    """``["key=value", ...]`` from the command line as a dict (dashes in a key become
+    underscores); a pair without "=" is an :class:`InputError` naming ``flag``."""
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise InputError(f"{flag} expects key=value, got {pair!r}")
+        key, value = pair.split("=", 1)
+        out[key.strip().replace("-", "_")] = value.strip()
+    return out

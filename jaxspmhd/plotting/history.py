@@ -91,34 +91,49 @@ def reference_energy_rate(eta: float, u0: float, truncation: int | None = None) 
     )
 
 
+def _reference_curve(run: RunHistory, t: np.ndarray):
+    """The reference's E_B(t) / E_B(0) for the run's seed and flow, with its label:
+    the exact evolution of the seed for "sine" and "dynamo", the fastest mode's rate
+    for a random seed (which holds every mode)."""
+    from jaxspmhd.reference import roberts
+
+    eta, u0 = float(run.options["eta"]), float(run.options["flow_speed"])
+    planar = str(run.options.get("planar", False)).lower() == "true"
+    seed = str(run.options.get("seed", "sine"))
+    if seed in roberts.SEEDS:
+        energy = roberts.seeded_energy(seed, t - t[0], eta, u0, planar=planar)
+        flow = "planar" if planar else "3D"
+        return energy, f"reference, {seed} seed, {flow}"
+    rate = reference_energy_rate(eta, u0)
+    return np.exp(rate * (t - t[0])), f"reference, E_B rate {rate:.1f}"
+
+
+def _scheme_line(scheme: str) -> str:
+    """The line style of a scheme (vector potential dashed, direct induction solid)."""
+    return SCHEME_STYLE.get(scheme, {}).get("ls", "-")
+
+
 def roberts_flow_figure(runs: list[RunHistory]):
     """Paper Fig. 3: the magnetic energy against time, each run normalised to its first
-    output, with the reference's growth rate for the 3D flow (a line through the first
-    3D run's start) and zero growth (the planar flow must decay)."""
+    output, with the reference for each distinct (seed, flow) among the runs."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    drawn = False
+    drawn = set()
     for i, run in enumerate(runs):
         d = run.columns
         planar = str(run.options.get("planar", False)).lower() == "true"
-        style = dict(run.style(i))
-        if planar:
-            style["ls"] = ":"
-        label = f"{run.scheme}, {'planar' if planar else '3D'} ({run.run_dir.name})"
+        # A colour per run (a resolution series has one scheme), the line per flow
+        # and scheme.
+        style = {"color": f"C{i}", "ls": ":" if planar else _scheme_line(run.scheme)}
+        n = run.options.get("n", "?")
+        label = f"{run.scheme}, {'planar' if planar else '3D'}, {n}^3 ({run.run_dir.name})"
         ax.semilogy(d["t"], d["E_mag"] / d["E_mag"][0], label=label, **style)
-        if not planar and not drawn:
-            rate = reference_energy_rate(
-                float(run.options["eta"]), float(run.options["flow_speed"])
-            )
-            t = np.asarray(d["t"])
-            ax.semilogy(
-                t,
-                np.exp(rate * (t - t[0])),
-                color="0.5",
-                lw=3,
-                alpha=0.5,
-                label=f"reference, E_B rate {rate:.1f}",
-            )
-            drawn = True
+        key = (run.options.get("seed", "sine"), planar)
+        if key not in drawn:
+            t = np.asarray(d["t"], dtype=np.float64)
+            t = np.linspace(t[0], t[-1], 41)
+            energy, ref_label = _reference_curve(run, t)
+            ax.semilogy(t, energy, color="0.5", lw=3, alpha=0.5, label=ref_label)
+            drawn.add(key)
     ax.axhline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("t")
     ax.set_ylabel(r"$E_B / E_B(0)$")

@@ -25,8 +25,13 @@ relaxation time"); with ``fixed`` there is nothing to relax. The paper's
 printed seed A = (0, sin(2ky) cos(2kz), sin(2kz) cos(2ky)) / (2k) is a gradient (zero
 curl) and seeds nothing; the default is the sign-corrected
 A = (0, sin(2ky) cos(2kz), -sin(2kz) cos(2ky)) / (2k), i.e. B = (2 sin 2ky sin 2kz, 0, 0)
-(times ``b0``); ``seed=random`` draws a small random field of all low modes instead.
-Reference: :mod:`jaxspmhd.reference.roberts`.
+(times ``b0``). That seed is even under the flow's half-turn about the z-axis and
+every dynamo mode is odd, so on the lattice (which keeps both k_z and the half-turn)
+it cannot excite the dynamo: its exact energy rises 4.4-fold and then grows at about
+1.5. ``seed=dynamo`` is the rotation-odd B = (2 cos(2ky) sin(6 pi z), 0, 0), which
+projects onto the box's fastest mode (k_z = 6 pi, E_B rate 53.4); ``seed=random`` draws
+a small random field of the modes |k_i| <= 4 pi. Reference, for each seed:
+:func:`jaxspmhd.reference.roberts.seeded_energy`.
 """
 
 from __future__ import annotations
@@ -90,8 +95,9 @@ class RobertsFlowOptions:
     seed: str = option(
         str,
         "sine",
-        "seed field: sine (corrected paper seed) or random",
-        choices=("sine", "random"),
+        "seed field: sine (corrected paper seed, rotation-even), dynamo (rotation-odd "
+        "k_z = 6 pi, the box's fastest mode) or random",
+        choices=("sine", "dynamo", "random"),
     )
     b0: float = option(float, 1.0, "seed field amplitude", low=0.0, low_open=True)
     random_seed: int = option(int, 0, "random-number seed of seed=random", low=0)
@@ -129,18 +135,26 @@ def advect(position, flow, u0: float, duration: float, steps: int = 200):
     return np.mod(x, 1.0)
 
 
-def sine_vector_potential(b0: float):
+def mode_vector_potential(b0: float, parity: str, m: int):
+    """The seed B = (2 b0 g(2ky) sin(m k z), 0, 0), g = sin ("sine", even under the
+    flow's half-turn) or cos ("dynamo", odd): the (p, q) = (0, +-2) modes at
+    k_z = m k, even class. A is in the Coulomb gauge,
+    A = (0, a g(2ky) cos(mkz), -(2a/m) g'(2ky) sin(mkz)), a = 2 b0 m / (k (4 + m^2)),
+    so that div A = 0 and curl A = B (for "sine", m = 2: the sign-corrected paper seed)."""
+    g, dg = (np.sin, np.cos) if parity == "sine" else (np.cos, lambda u: -np.sin(u))
+    a = 2.0 * b0 * m / (K * (4.0 + m * m))
+
     def potential(x):
-        y, z = x[:, 1], x[:, 2]
-        a = np.zeros_like(x)
-        a[:, 1] = b0 * np.sin(2 * K * y) * np.cos(2 * K * z) / (2 * K)
-        a[:, 2] = -b0 * np.sin(2 * K * z) * np.cos(2 * K * y) / (2 * K)
-        return a
+        y, z = 2 * K * x[:, 1], m * K * x[:, 2]
+        out = np.zeros_like(x)
+        out[:, 1] = a * g(y) * np.cos(z)
+        out[:, 2] = -(2.0 * a / m) * dg(y) * np.sin(z)
+        return out
 
     def field(x):
-        b = np.zeros_like(x)
-        b[:, 0] = 2.0 * b0 * np.sin(2 * K * x[:, 1]) * np.sin(2 * K * x[:, 2])
-        return b
+        out = np.zeros_like(x)
+        out[:, 0] = 2.0 * b0 * g(2 * K * x[:, 1]) * np.sin(m * K * x[:, 2])
+        return out
 
     return potential, field
 
@@ -206,8 +220,10 @@ def build(options) -> Setup:
     b0 = float(options["b0"])
     if options["seed"] == "random":
         potential, field = random_vector_potential(b0, int(options["random_seed"]))
+    elif options["seed"] == "dynamo":
+        potential, field = mode_vector_potential(b0, "dynamo", 3)
     else:
-        potential, field = sine_vector_potential(b0)
+        potential, field = mode_vector_potential(b0, "sine", 2)
     return make_setup(
         state, config, options, vector_potential=potential, magnetic_field=field
     )

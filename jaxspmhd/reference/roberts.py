@@ -19,6 +19,17 @@ The flow's modes sit at (p, q) = (+-1, +-1), so it couples (p, q) only to
 (p + q even) and *odd* (p + q odd). div B obeys d(div B)/dt = eta lap div B, so
 non-solenoidal eigenvectors decay and never set the growth rate.
 
+The flow is also invariant under the half-turn about the z-axis, (x, y) -> (-x, -y)
+with (V_x, V_y) -> (-V_x, -V_y) (:func:`half_turn`), which commutes with L and splits
+each class again into half-turn-even and half-turn-odd fields. Every growing mode of the
+unit box is half-turn odd (E_B rates at M = 28: k_z = 2 pi 14.2 / 12.1, 4 pi 19.4,
+6 pi 52.9 in the odd part, against -3.2 / -6.3, +1.4 and -28.4 in the even part;
+docs/validation.md). The paper's seed, B = (2 sin(2ky) sin(2kz), 0, 0), is half-turn
+even, so in exact arithmetic it never excites the dynamo: its energy rises 4.4-fold by
+t = 0.05 and then grows at about 1.4 (:func:`seeded_energy`). A cubic lattice centred
+on the cells is invariant under the same half-turn, so an SPH run on it cannot couple
+the two parts either.
+
 With V_z = 0 (``planar``) the field cannot grow: the anti-dynamo theorem for planar
 flows (Zeldovich 1957) — every eigenvalue has a negative real part.
 """
@@ -137,6 +148,7 @@ def growth_rate(
     interval: float = 0.05,
     intervals: int = 40,
     seed: int = 0,
+    parity: int | None = None,
 ) -> GrowthRate:
     """Growth rate of the fastest mode of one k_z and symmetry class.
 
@@ -147,16 +159,28 @@ def growth_rate(
     this strongly non-normal operator do not find reliably. sigma is the least-squares
     slope of log |b| over the second half of the run; ``change`` compares it with the
     slope over the first half of that window (small once one mode dominates).
+    ``parity`` +1 or -1 keeps the field in the half-turn-even or -odd part
+    (:func:`half_turn`; projected after every interval, so round-off cannot bring the
+    other part back); None lets the whole class compete.
     """
     matrix, modes = induction_matrix(
         kz, eta, u0, truncation=truncation, k=k, planar=planar, symmetry=symmetry
     )
+    if parity not in (None, 1, -1):
+        raise ValueError(f"parity must be None, 1 or -1, got {parity!r}")
+
+    def project(b):
+        if parity is None:
+            return b
+        return 0.5 * (b + parity * half_turn(b.reshape(-1, 3), modes).ravel())
+
     rng = np.random.default_rng(seed)
     b = rng.normal(size=matrix.shape[0]) + 1j * rng.normal(size=matrix.shape[0])
+    b = project(b)
     b /= np.linalg.norm(b)
     log_norm = [0.0]
     for _ in range(intervals):
-        b = sparse_linalg.expm_multiply(matrix * interval, b)
+        b = project(sparse_linalg.expm_multiply(matrix * interval, b))
         norm = np.linalg.norm(b)
         log_norm.append(log_norm[-1] + np.log(norm))
         b /= norm
@@ -196,6 +220,61 @@ def box_growth_rates(
         for symmetry in CLASSES
     ]
     return sorted(rates, key=lambda r: -r.sigma)
+
+
+def half_turn(b: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """The flow's half-turn symmetry on Fourier coefficients b (n, 3) of ``modes``:
+    B'(x, y) = (-B_x, -B_y, B_z)(-x, -y), i.e. b'_pq = diag(-1, -1, 1) b_(-p,-q)."""
+    index = {tuple(pq): i for i, pq in enumerate(np.asarray(modes).tolist())}
+    mirror = np.array([index[(-p, -q)] for p, q in np.asarray(modes).tolist()])
+    return b[mirror] * np.array([-1.0, -1.0, 1.0])
+
+
+SEEDS = {
+    # name: (m of k_z = 2 pi m, (p, q) -> complex B coefficient at +k_z)
+    # B = 2 sin(2ky) sin(2kz) x: sin(2kz) -> 1/(2i) at +k_z, sin(2ky) -> +-1/(2i).
+    "sine": (2, {(0, 2): np.array([-0.5, 0, 0]), (0, -2): np.array([0.5, 0, 0])}),
+    # B = 2 cos(2ky) sin(3kz) x: cos(2ky) -> 1/2 at q = +-2, sin(3kz) -> 1/(2i).
+    "dynamo": (3, {(0, 2): np.array([-0.5j, 0, 0]), (0, -2): np.array([-0.5j, 0, 0])}),
+}
+
+
+def seeded_energy(
+    seed: str,
+    times,
+    eta: float,
+    u0: float,
+    *,
+    truncation: int = 36,
+    k: float = 2.0 * np.pi,
+    planar: bool = False,
+) -> np.ndarray:
+    """E_B(t) / E_B(0) of the exact (truncated) evolution of one of the problem's seed
+    fields (``roberts-flow`` option ``seed``: "sine" or "dynamo") at ``times``
+    (increasing, >= 0): b(t) = exp(L t) b(0) on the seed's k_z and class; the seed's
+    -k_z half is the complex conjugate and has the same energy. At the default
+    truncation E_B(0.1) is converged to 0.2% (M = 36 against 44, docs/validation.md)."""
+    if seed not in SEEDS:
+        raise ValueError(f"seed must be one of {sorted(SEEDS)}, got {seed!r}")
+    m, coefficients = SEEDS[seed]
+    matrix, modes = induction_matrix(
+        m * k, eta, u0, truncation=truncation, k=k, planar=planar, symmetry="even"
+    )
+    b = np.zeros((len(modes), 3), dtype=complex)
+    for i, pq in enumerate(np.asarray(modes).tolist()):
+        if tuple(pq) in coefficients:
+            b[i] = coefficients[tuple(pq)]
+    b = b.ravel()
+    e0 = np.vdot(b, b).real
+    out, now = [], 0.0
+    for t in np.asarray(times, dtype=np.float64):
+        if t < now:
+            raise ValueError("seeded_energy: times must be increasing")
+        if t > now:
+            b = sparse_linalg.expm_multiply(matrix * (t - now), b)
+            now = float(t)
+        out.append(np.vdot(b, b).real / e0)
+    return np.array(out)
 
 
 def seed_field(position, k: float = 2.0 * np.pi):

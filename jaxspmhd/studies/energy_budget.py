@@ -21,10 +21,12 @@ import json
 import jax
 import jax.numpy as jnp
 
+from jaxspmhd.core.options import parse_assignments
 from jaxspmhd.integration.rates import compute_rates, density_of
 from jaxspmhd.neighbours.lists import build_neighbour_list
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.sph.mhd import magnetic_energy
+from jaxspmhd.studies._script import run_script
 
 
 def energy_budget(setup, state) -> dict[str, float]:
@@ -80,11 +82,11 @@ def main(argv=None) -> int:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="change an option"
     )
     args = parser.parse_args(argv)
-    overrides = dict(pair.split("=", 1) for pair in args.set)
+    overrides = parse_assignments(args.set)
     setup, state, _ = setup_from_snapshot(args.snapshot, **overrides)
     print(json.dumps(energy_budget(setup, state), indent=1))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_script(main, "energy_budget"))

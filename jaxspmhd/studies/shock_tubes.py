@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 
 from jaxspmhd.core import eos
+from jaxspmhd.core.options import parse_assignments
 from jaxspmhd.problems import brio_wu, build_setup, sod
 from jaxspmhd.run.driver import Run
+from jaxspmhd.studies._script import run_script
 
 
 def shock_tube_errors(problem: str, **options: Any) -> dict[str, Any]:
@@ -67,10 +69,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scheme", default=None)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args(argv)
-    extra: dict[str, Any] = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        extra[key] = value
+    extra: dict[str, Any] = parse_assignments(args.set)
     if args.scheme:
         extra["scheme"] = args.scheme
     for n in args.n:
@@ -79,4 +78,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run_script(main, "shock_tubes"))
