@@ -122,8 +122,15 @@ def test_resistivity_switch_marks_jumps_and_scales_with_h():
     """alpha_B = min(h |grad B| / |B|, 1): large at the Brio-Wu current sheet (measured
     1.0 and 0.22 on the planes either side, 0.86 on the next), zero in the uniform
     regions, and proportional to h for a smooth field."""
+    # The Wendland C4 kernel at h_fact 1.6 that the values above were measured with.
     setup = build_setup(
-        "brio-wu", n=16, scheme="direct-induction", resistivity_switch=True, dtype="float64"
+        "brio-wu",
+        n=16,
+        scheme="direct-induction",
+        resistivity_switch=True,
+        dtype="float64",
+        kernel="wendland-c4",
+        h_fact=1.6,
     )
     alpha, h = switch_alpha(setup, setup.state, setup.scheme)
     x = np.asarray(setup.state.position[:, 0])

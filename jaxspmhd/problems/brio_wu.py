@@ -28,7 +28,7 @@ BX = mhd1d.BRIO_WU_BX
 @dataclass(frozen=True)
 class BrioWuOptions(ShockTubeOptions):
     """Options of the Brio-Wu shock tube (the Sod tube's lattice): n = 192 by default,
-    where the vector potential's 200-bin L1 of the density is 0.0118
+    where the vector potential's 200-bin L1 of the density is 0.0103
     (docs/validation.md)."""
 
     n: int = tube_resolution(192)
@@ -39,8 +39,11 @@ SHARED_DEFAULTS = {
     "gamma": 2.0,
     "alpha": 1.0,
     "alpha_u": 1.0,
-    "kernel": "wendland-c4",
-    "h_fact": 1.6,
+    # The cubic spline at h_fact 1.2 (about 58 neighbours) has a lower L1 in every
+    # field than Wendland C4 at 1.6 (about 137) at n = 96 and 192, at under half the
+    # cost (docs/validation.md).
+    "kernel": "cubic",
+    "h_fact": 1.2,
     "scheme": "vector-potential",
 }
 FIELDS = ("rho", "vx", "vy", "By", "p")
