@@ -26,7 +26,7 @@ unit box is half-turn odd (E_B rates at M = 28: k_z = 2 pi 14.2 / 12.1, 4 pi 19.
 6 pi 52.9 in the odd part, against -3.2 / -6.3, +1.4 and -28.4 in the even part;
 docs/validation.md). The paper's seed, B = (2 sin(2ky) sin(2kz), 0, 0), is half-turn
 even, so in exact arithmetic it never excites the dynamo: its energy rises 4.4-fold by
-t = 0.05 and then grows at about 1.4 (:func:`seeded_energy`). A cubic lattice centred
+t = 0.05 and then grows at about 1.5 (:func:`seeded_energy`). A cubic lattice centred
 on the cells is invariant under the same half-turn, so an SPH run on it cannot couple
 the two parts either.
 
