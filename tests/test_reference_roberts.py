@@ -48,12 +48,10 @@ def test_the_seed_sits_in_the_half_turn_even_part_which_grows_slowly():
     }
     assert abs(rates[1] - 1.1) < 0.3 and rates[-1] > 5 * rates[1], rates
     modes = roberts.induction_matrix(4 * np.pi, ETA, U0, truncation=4)[1]
-    _, coefficients = roberts.SEEDS["sine"]
-    seed = np.array([coefficients.get(tuple(pq), np.zeros(3)) for pq in modes.tolist()])
-    np.testing.assert_array_equal(roberts.half_turn(seed, modes), seed)
-    _, coefficients = roberts.SEEDS["dynamo"]
-    seed = np.array([coefficients.get(tuple(pq), np.zeros(3)) for pq in modes.tolist()])
-    np.testing.assert_array_equal(roberts.half_turn(seed, modes), -seed)
+    for name, parity in (("sine", 1), ("dynamo", -1)):
+        seed = roberts.seed_coefficients(name, modes)
+        assert np.abs(seed).sum() > 0
+        np.testing.assert_array_equal(roberts.half_turn(seed, modes), parity * seed)
 
 
 def _finite_difference_energy(seed: str, n: int, times) -> np.ndarray:

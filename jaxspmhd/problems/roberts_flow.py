@@ -55,6 +55,7 @@ from jaxspmhd.problems.base import (
     periodic_resolution_option,
     t_end_option,
 )
+from jaxspmhd.reference.roberts import SEEDS
 
 K = 2.0 * np.pi
 U0 = 16.0 * np.pi
@@ -135,13 +136,15 @@ def advect(position, flow, u0: float, duration: float, steps: int = 200):
     return np.mod(x, 1.0)
 
 
-def mode_vector_potential(b0: float, parity: str, m: int):
+def mode_vector_potential(b0: float, seed: str):
     """The seed B = (2 b0 g(2ky) sin(m k z), 0, 0), g = sin ("sine", even under the
     flow's half-turn) or cos ("dynamo", odd): the (p, q) = (0, +-2) modes at
-    k_z = m k, even class. A is in the Coulomb gauge,
+    k_z = m k, even class, m that of :data:`jaxspmhd.reference.roberts.SEEDS` (2 for
+    "sine", 3 for "dynamo"). A is in the Coulomb gauge,
     A = (0, a g(2ky) cos(mkz), -(2a/m) g'(2ky) sin(mkz)), a = 2 b0 m / (k (4 + m^2)),
     so that div A = 0 and curl A = B (for "sine", m = 2: the sign-corrected paper seed)."""
-    g, dg = (np.sin, np.cos) if parity == "sine" else (np.cos, lambda u: -np.sin(u))
+    m = SEEDS[seed][0]
+    g, dg = (np.sin, np.cos) if seed == "sine" else (np.cos, lambda u: -np.sin(u))
     a = 2.0 * b0 * m / (K * (4.0 + m * m))
 
     def potential(x):
@@ -220,10 +223,8 @@ def build(options) -> Setup:
     b0 = float(options["b0"])
     if options["seed"] == "random":
         potential, field = random_vector_potential(b0, int(options["random_seed"]))
-    elif options["seed"] == "dynamo":
-        potential, field = mode_vector_potential(b0, "dynamo", 3)
     else:
-        potential, field = mode_vector_potential(b0, "sine", 2)
+        potential, field = mode_vector_potential(b0, options["seed"])
     return make_setup(
         state, config, options, vector_potential=potential, magnetic_field=field
     )

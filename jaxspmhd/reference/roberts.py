@@ -239,6 +239,16 @@ SEEDS = {
 }
 
 
+def seed_coefficients(seed: str, modes: np.ndarray) -> np.ndarray:
+    """The (n, 3) complex coefficients at +k_z of the seed ``seed`` (a key of
+    :data:`SEEDS`) on ``modes`` (n, 2), zero outside its own (p, q)."""
+    coefficients = SEEDS[seed][1]
+    return np.array(
+        [coefficients.get(tuple(pq), np.zeros(3)) for pq in np.asarray(modes).tolist()],
+        dtype=complex,
+    )
+
+
 def seeded_energy(
     seed: str,
     times,
@@ -256,15 +266,16 @@ def seeded_energy(
     truncation E_B(0.1) is converged to 0.2% (M = 36 against 44, docs/validation.md)."""
     if seed not in SEEDS:
         raise ValueError(f"seed must be one of {sorted(SEEDS)}, got {seed!r}")
-    m, coefficients = SEEDS[seed]
     matrix, modes = induction_matrix(
-        m * k, eta, u0, truncation=truncation, k=k, planar=planar, symmetry="even"
+        SEEDS[seed][0] * k,
+        eta,
+        u0,
+        truncation=truncation,
+        k=k,
+        planar=planar,
+        symmetry="even",
     )
-    b = np.zeros((len(modes), 3), dtype=complex)
-    for i, pq in enumerate(np.asarray(modes).tolist()):
-        if tuple(pq) in coefficients:
-            b[i] = coefficients[tuple(pq)]
-    b = b.ravel()
+    b = seed_coefficients(seed, modes).ravel()
     e0 = np.vdot(b, b).real
     out, now = [], 0.0
     for t in np.asarray(times, dtype=np.float64):
