@@ -43,12 +43,21 @@ def rates(scheme, state, params=None, config=None):
     return compute_rates(config, params, state, nbr, 0.0, scheme)
 
 
-@pytest.mark.parametrize("switch", [False, True])
-def test_resistive_heating_balances_magnetic_energy_loss(switch):
+@pytest.mark.parametrize(
+    "switch, speed, at_rest",
+    [(False, "shear", False), (True, "shear", False), (True, "fast", True)],
+)
+def test_resistive_heating_balances_magnetic_energy_loss(switch, speed, at_rest):
     """Direct induction: the resistive part of dB/dt removes magnetic energy at exactly
-    the rate the resistive heating adds thermal energy (pairwise, so to round-off)."""
+    the rate the resistive heating adds thermal energy (pairwise, so to round-off),
+    for either signal speed; the magnetosonic one also diffuses a field at rest."""
     state = random_magnetised_cloud()
-    on = rates(DirectInduction(resistivity=True, resistivity_switch=switch), state)
+    if at_rest:
+        state = state.replace(velocity=jnp.zeros_like(state.velocity))
+    scheme = DirectInduction(
+        resistivity=True, resistivity_switch=switch, resistivity_speed=speed
+    )
+    on = rates(scheme, state)
     off = rates(DirectInduction(resistivity=False), state)
     m, rho = np.asarray(state.mass), np.asarray(on.density)
     b = np.asarray(state.magnetic)
@@ -56,7 +65,9 @@ def test_resistive_heating_balances_magnetic_energy_loss(switch):
         m / rho * np.sum(b * np.asarray(on.magnetic_rate - off.magnetic_rate), 1)
     )
     d_therm = np.sum(m * np.asarray(on.energy_rate - off.energy_rate))
-    print(f"switch={switch}: dE_mag/dt {d_mag:.6e}, dE_therm/dt {d_therm:.6e}")
+    print(
+        f"switch={switch}, speed={speed}: dE_mag/dt {d_mag:.6e}, dE_therm/dt {d_therm:.6e}"
+    )
     assert d_therm > 0 and d_mag < 0
     assert abs(d_mag + d_therm) < 1e-12 * d_therm
 

@@ -39,6 +39,7 @@ from jaxspmhd.core.options import Option
 from jaxspmhd.sph.operators import pair_sum
 
 SWITCH = ("auto", "on", "off")
+RESISTIVITY_SPEEDS = ("shear", "fast")
 RESISTIVITY_OPTIONS = {
     "resistivity": Option(
         str,
@@ -48,6 +49,12 @@ RESISTIVITY_OPTIONS = {
     ),
     "resistivity_switch": Option(
         bool, False, "scale alpha_b by h |grad B| / |B| (Tricco & Price 2013)"
+    ),
+    "resistivity_speed": Option(
+        str,
+        "shear",
+        "signal speed of the resistivity: shear |v_ab x r_hat| or fast (magnetosonic)",
+        choices=RESISTIVITY_SPEEDS,
     ),
 }
 
@@ -63,6 +70,15 @@ def check_flags(scheme, names: tuple[str, ...]) -> None:
         value = getattr(scheme, name)
         if not isinstance(value, (bool, np.bool_)):
             raise InputError(f"{scheme.name}: {name} must be True or False, got {value!r}")
+
+
+def check_resistivity_speed(scheme) -> None:
+    """Raise :class:`InputError` unless ``scheme.resistivity_speed`` is a known one."""
+    if scheme.resistivity_speed not in RESISTIVITY_SPEEDS:
+        raise InputError(
+            f"{scheme.name}: resistivity_speed must be one of {RESISTIVITY_SPEEDS}, got "
+            f"{scheme.resistivity_speed!r}"
+        )
 
 
 class MagneticField(NamedTuple):
@@ -185,19 +201,25 @@ def add_dissipation(rate, params, dens, lap, resistive):
     return rate, heating
 
 
-def resistive_pair(a, b, geom, q_ab):
+def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
     c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
     + F_ab(h_b)/(Omega_b rho_b^2)], F = dW/dr <= 0, alpha_ab the pair mean of alpha_B
-    and v_sig,B = |v_ab x r_ab_hat| (so the resistivity is second order in smooth
-    flows). For Q = B the magnetic energy lost equals the heat gained pair by pair.
+    and v_sig,B = |v_ab x r_ab_hat| (``speed="shear"``: second order in smooth flows) or
+    the larger fast magnetosonic speed of the pair (``speed="fast"``, Price & Monaghan
+    2005, MNRAS 364, 384, Eq. 97: first order, it also diffuses a field jump that the
+    flow does not shear, as at a contact). For Q = B the magnetic energy lost equals
+    the heat gained pair by pair.
 
     ``a`` and ``b`` are the force loop's :class:`~jaxspmhd.sph.hydro.ForceParticle`
     values (B is their ``magnetic_field``, alpha_B their scheme's
     ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b.
     Returns (sum terms for Q without rho_a, heating)."""
-    v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
+    if speed == "fast":
+        v_sig = jnp.maximum(a.signal_speed, b.signal_speed)
+    else:
+        v_sig = _safe_norm(jnp.cross(geom.v_ab, geom.r_hat, axis=0), axis=0)
     alpha = 0.5 * (a.scheme.resistivity_alpha + b.scheme.resistivity_alpha)
     f_a = geom.dw_a * a.inverse_omega_density2
     f_b = geom.dw_b * b.inverse_omega_density2

@@ -18,6 +18,7 @@ from jaxspmhd.schemes.base import (
     MagneticField,
     add_dissipation,
     check_flags,
+    check_resistivity_speed,
     diffusion_pair,
     field_loop,
     resistive_pair,
@@ -59,6 +60,7 @@ class DirectInduction:
     name: str = "direct-induction"
     resistivity: bool = True
     resistivity_switch: bool = False
+    resistivity_speed: str = "shear"
     diffusion: bool = True
     magnetic = True
     OPTIONS: ClassVar[dict[str, Option]] = {
@@ -70,6 +72,7 @@ class DirectInduction:
 
     def __post_init__(self):
         check_flags(self, ("resistivity", "resistivity_switch", "diffusion"))
+        check_resistivity_speed(self)
 
     @classmethod
     def from_options(cls, values, *, eta=0.0, linear_gradient=None) -> DirectInduction:
@@ -79,6 +82,7 @@ class DirectInduction:
         return cls(
             resistivity=switch_value(values["resistivity"], True),
             resistivity_switch=bool(values["resistivity_switch"]),
+            resistivity_speed=str(values["resistivity_speed"]),
             diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
         )
 
@@ -131,7 +135,11 @@ class DirectInduction:
         psi_grad = b.mass * (psi_f_a * grad_a + psi_f_b * grad_b)
         div = b.mass * jnp.sum(b_ab * grad_a, axis=0)
         lap = diffusion_pair(a, b, geom, b_ab) if self.diffusion else None
-        resistive = resistive_pair(a, b, geom, b_ab) if self.resistivity else None
+        resistive = (
+            resistive_pair(a, b, geom, b_ab, self.resistivity_speed)
+            if self.resistivity
+            else None
+        )
         return induction, psi_grad, div, lap, resistive
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):

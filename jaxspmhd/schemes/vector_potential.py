@@ -20,6 +20,7 @@ from jaxspmhd.schemes.base import (
     _has_linear_part,
     add_dissipation,
     check_flags,
+    check_resistivity_speed,
     diffusion_pair,
     field_loop,
     field_particles,
@@ -68,6 +69,7 @@ class VectorPotential:
     linear_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     resistivity: bool = False
     resistivity_switch: bool = False
+    resistivity_speed: str = "shear"
     diffusion: bool = True
     gauge_cleaning: bool = True
     magnetic = True
@@ -97,6 +99,7 @@ class VectorPotential:
                 "gauge_cleaning",
             ),
         )
+        check_resistivity_speed(self)
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
@@ -115,6 +118,7 @@ class VectorPotential:
             linear_gradient=tuple(tuple(float(v) for v in row) for row in gradient),
             resistivity=switch_value(values["resistivity"], False),
             resistivity_switch=bool(values["resistivity_switch"]),
+            resistivity_speed=str(values["resistivity_speed"]),
             diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
             gauge_cleaning=bool(values["gauge_cleaning"]),
         )
@@ -204,7 +208,11 @@ class VectorPotential:
         # Diffusion and resistivity act on the periodic part only: exact for G x.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
         lap = diffusion_pair(a, b, geom, periodic_ab) if self.diffusion else None
-        resistive = resistive_pair(a, b, geom, periodic_ab) if self.resistivity else None
+        resistive = (
+            resistive_pair(a, b, geom, periodic_ab, self.resistivity_speed)
+            if self.resistivity
+            else None
+        )
         return rate, div, lap, resistive
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):

@@ -1,7 +1,8 @@
 """Shock-tube errors against their references at several resolutions: the Sod tube's
 density against the exact Riemann solution, the Brio-Wu tube's rho, v_x, v_y, B_y and P
 against the 1D HLLD grid solution, each as the per-particle and the 200-bin L1 over
--0.5 <= x <= 0.5 (:mod:`jaxspmhd.problems.profiles`), with the wall time of the run.
+-0.5 <= x <= 0.5 (:mod:`jaxspmhd.problems.profiles`), with the wall time of the run;
+for Brio-Wu also the minimum of the binned v_y (the HLLD solution's is -1.58).
 
 Run as ``python -m jaxspmhd.studies.shock_tubes brio-wu --n 48 96 192 [--scheme ...]
 [--set key=value ...]``; one JSON line per resolution.
@@ -18,14 +19,15 @@ import numpy as np
 
 from jaxspmhd.core import eos
 from jaxspmhd.core.options import parse_assignments
-from jaxspmhd.problems import brio_wu, build_setup, sod
+from jaxspmhd.problems import brio_wu, build_setup, profiles, sod
 from jaxspmhd.run.driver import Run
 from jaxspmhd.studies._script import run_script
 
 
 def shock_tube_errors(problem: str, **options: Any) -> dict[str, Any]:
     """Run ``problem`` ('sod' or 'brio-wu') to its end time with ``options`` and return
-    its L1 errors (``particle`` and ``binned``, per field), the particle count, the
+    its L1 errors (``particle`` and ``binned``, per field; for Brio-Wu also
+    ``vy_min_binned``), the particle count, the
     number of steps and the wall time in seconds (compilation included)."""
     setup = build_setup(problem, n_outputs=1, **options)
     start = time.perf_counter()
@@ -50,6 +52,7 @@ def shock_tube_errors(problem: str, **options: Any) -> dict[str, Any]:
             measure: brio_wu.l1_errors(x, values, t, binned=measure == "binned")
             for measure in ("particle", "binned")
         }
+        errors["vy_min_binned"] = float(profiles.binned_profile(x, values["vy"])[1].min())
     else:
         raise ValueError(f"problem must be 'sod' or 'brio-wu', got {problem!r}")
     return {
