@@ -34,6 +34,7 @@ from jaxspmhd.core.kernels import (  # noqa: E402
     get_kernel,
 )
 from jaxspmhd.core.state import Config, Params, State  # noqa: E402
+from jaxspmhd.gravity import DirectGravity, HernquistHalo  # noqa: E402
 from jaxspmhd.integration import (  # noqa: E402
     Capacities,
     RunFlags,
@@ -70,6 +71,8 @@ from jaxspmhd.schemes import (  # noqa: E402
 
 __all__ = [
     "Box",
+    "DirectGravity",
+    "HernquistHalo",
     "Capacities",
     "Config",
     "CubicSpline",

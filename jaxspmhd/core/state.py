@@ -116,6 +116,9 @@ class Config:
     """Static, hashable configuration: changing it recompiles the step.
 
     external_acceleration: optional ``g(position, time, params) -> (N, 3)``.
+    self_gravity: optional solver ``(position, mass) -> (acceleration, potential)``
+      (:mod:`jaxspmhd.gravity.solvers`), a hashable object; its acceleration is added
+      to every particle's.
     prescribed_velocity: optional ``v(position, time, params) -> (N, 3)`` (kinematic
       mode: velocities are imposed, hydrodynamic accelerations are not applied).
     fixed_particles: kinematic mode with the particles at rest (an Eulerian frame): the
@@ -141,6 +144,7 @@ class Config:
     hydro_forces: bool = True
     lorentz_force: bool = True
     external_acceleration: Callable | None = field(default=None, compare=True)
+    self_gravity: Callable | None = field(default=None, compare=True)
     prescribed_velocity: Callable | None = field(default=None, compare=True)
     fixed_particles: bool = False
     batch_size: int = 2048

@@ -100,6 +100,8 @@ def compute_rates(
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
     if config.external_acceleration is not None:
         acc = acc + config.external_acceleration(state.position, time, params)
+    if config.self_gravity is not None:
+        acc = acc + config.self_gravity(state.position, state.mass)[0]
     if config.viscosity_switch:
         alpha_rate = viscosity_switch_rate(
             params,

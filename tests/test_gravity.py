@@ -1,0 +1,229 @@
+"""Softened self-gravity by direct summation: the pair law, its potential, and the
+conservation laws of the sum."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxspmhd.gravity import (
+    SUPPORT_PER_EPSILON,
+    direct_gravity,
+    potential_energy,
+    softened_force_factor,
+    softened_potential,
+)
+
+RMS_P3M = 6e-3  # measured 4.0e-3
+
+
+@pytest.fixture(autouse=True)
+def _x64():
+    with jax.enable_x64(True):
+        yield
+
+
+def test_softened_force_is_minus_the_potential_gradient_and_newtonian_outside():
+    eps = 0.3
+    h = SUPPORT_PER_EPSILON * eps
+    r = jnp.linspace(1e-3, 2.0 * h, 2001)
+    dphi = jax.vmap(jax.grad(lambda x: softened_potential(x, eps)))(r)
+    np.testing.assert_allclose(dphi / r, softened_force_factor(r, eps), rtol=1e-12)
+    outside = r >= h
+    np.testing.assert_allclose(softened_potential(r[outside], eps), -1 / r[outside])
+    np.testing.assert_allclose(softened_force_factor(r[outside], eps), r[outside] ** -3)
+    # Plummer-equivalent depth at r = 0, and continuity at u = 1/2 and 1
+    assert float(softened_potential(0.0, eps)) == pytest.approx(-1 / eps, rel=1e-14)
+    for u in (0.5, 1.0):
+        below, above = (
+            softened_potential(u * h * (1 - 1e-12), eps),
+            softened_potential(u * h * (1 + 1e-12), eps),
+        )
+        assert abs(float(below - above)) < 1e-9
+
+
+def cloud(n=300, seed=1):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, 3))
+    m = rng.uniform(0.5, 1.5, n) / n
+    eps = rng.uniform(0.05, 0.2, n)
+    return jnp.asarray(x), jnp.asarray(m), jnp.asarray(eps)
+
+
+def test_direct_sum_matches_the_pair_law_and_conserves_momentum():
+    x, m, eps = cloud()
+    acc, phi = direct_gravity(x, m, eps, 2.0, chunk=64)
+    # one target by hand
+    dx = x[7] - x
+    r = jnp.linalg.norm(dx, axis=1)
+    e = jnp.maximum(eps[7], eps)
+    g = jnp.where(r > 0, softened_force_factor(r, e), 0.0)
+    np.testing.assert_allclose(acc[7], -2.0 * jnp.sum((m * g)[:, None] * dx, 0), rtol=1e-12)
+    # pairwise antisymmetric: total momentum change zero to round-off
+    total = jnp.sum(m[:, None] * acc, axis=0)
+    scale = jnp.sum(m[:, None] * jnp.abs(acc), axis=0)
+    assert float(jnp.max(jnp.abs(total) / scale)) < 1e-14
+    # a subset of targets gives the same rows
+    sub_acc, sub_phi = direct_gravity(x, m, eps, 2.0, targets=jnp.array([3, 7, 299]))
+    np.testing.assert_allclose(sub_acc, acc[jnp.array([3, 7, 299])], rtol=1e-13)
+    np.testing.assert_allclose(sub_phi, phi[jnp.array([3, 7, 299])], rtol=1e-13)
+
+
+def test_accelerations_are_minus_the_energy_gradient():
+    """m_a a_a = -dW/dx_a: the force and the potential energy are one pair law (the
+    softening pair-symmetric), so energy is conserved by the force."""
+    x, m, eps = cloud(120, seed=4)
+    acc, _ = direct_gravity(x, m, eps)
+    grad = jax.grad(lambda p: potential_energy(p, m, eps))(x)
+    np.testing.assert_allclose(m[:, None] * acc, -grad, rtol=1e-10, atol=1e-14)
+
+
+def test_uniform_sphere_interior_field_is_linear():
+    """A homogeneous sphere (lattice points inside radius 1, total mass 1): inside, far
+    from the surface, g(r) = -G M r / R^3 to the lattice's discreteness."""
+    k = np.arange(-20, 21) / 20.0
+    grid = np.stack(np.meshgrid(k, k, k, indexing="ij"), -1).reshape(-1, 3)
+    grid = grid[np.linalg.norm(grid, axis=1) <= 1.0]
+    m = np.full(len(grid), 1.0 / len(grid))
+    r = np.linalg.norm(grid, axis=1)
+    inner = np.flatnonzero((r > 0.2) & (r < 0.6))[::25]
+    acc, _ = direct_gravity(jnp.asarray(grid), jnp.asarray(m), 0.05, targets=inner)
+    radius = (len(grid) * 0.05**3 * 3 / (4 * np.pi)) ** (1 / 3)  # the lattice's volume
+    exact = -grid[inner] / radius**3
+    err = np.linalg.norm(np.asarray(acc) - exact, axis=1) / np.linalg.norm(exact, axis=1)
+    print(
+        f"uniform sphere: max relative error {err.max():.2e}, "
+        f"rms {np.sqrt(np.mean(err**2)):.2e}"
+    )
+    assert err.max() < 3e-3
+
+
+def gravitating_sphere_run(n_steps, n=400, seed=3):
+    """A self-gravitating gas sphere (G = M = 1, radius about 1, half virial thermal
+    energy, so it contracts), open boundaries, float64, through the host driver."""
+    from jaxspmhd import Box, Config, DirectGravity, Params, Run
+    from jaxspmhd.problems.base import Setup, make_state
+
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, 3))
+    x = x / np.linalg.norm(x, axis=1)[:, None] * rng.random(n)[:, None] ** (1 / 3)
+    m = np.full(n, 1.0 / n)
+    eps = 0.1
+    w = float(potential_energy(jnp.asarray(x), jnp.asarray(m), eps))
+    u = np.full(n, 0.25 * abs(w))  # E_therm = |W| / 4: half the virial value
+    config = Config(
+        box=Box(periodic=(False, False, False)), self_gravity=DirectGravity(eps)
+    )
+    state = make_state(
+        x, np.zeros_like(x), m, u, np.full(n, 1.2 * n ** (-1 / 3)), dtype="float64"
+    )
+    run = Run(
+        Setup(state, config, Params().astype("float64"), np.array([0.0, 10.0])),
+        None,
+        progress=False,
+        chunk_steps=50,
+    )
+    start = run.steps(0)
+    return start, run.steps(n_steps, start), eps
+
+
+def total_energy(state, eps):
+    m = np.asarray(state.mass)
+    e_kin = 0.5 * np.sum(m * np.sum(np.asarray(state.velocity) ** 2, axis=1))
+    e_therm = np.sum(m * np.asarray(state.internal_energy))
+    w = float(potential_energy(state.position, state.mass, eps))
+    return e_kin, e_therm, w
+
+
+def test_self_gravitating_sphere_conserves_momentum_and_energy():
+    """Gravity inside the step: momentum to round-off, and E_kin + E_therm + W kept to
+    the time-integration error while a fifth of W is turned into motion and heat."""
+    start, end, eps = gravitating_sphere_run(60)
+    m = np.asarray(end.mass)[:, None]
+    p = np.sum(m * np.asarray(end.velocity), axis=0)
+    assert np.max(np.abs(p)) < 1e-14 * np.sum(m * np.abs(np.asarray(end.velocity)))
+    e0, e1 = total_energy(start, eps), total_energy(end, eps)
+    released = e0[2] - e1[2]
+    drift = (sum(e1) - sum(e0)) / abs(e0[2])
+    print(
+        f"t = {float(end.time):.3f}: W {e0[2]:.5f} -> {e1[2]:.5f}, E_kin {e1[0]:.5f},"
+        f" E_therm {e0[1]:.5f} -> {e1[1]:.5f}, (E_tot change)/|W| {drift:.2e}"
+    )
+    assert released > 0.05 * abs(e0[2])
+    assert abs(drift) < 5e-4
+
+
+def test_p3m_matches_direct_summation_and_conserves_momentum():
+    """Mesh long range plus short-range pairs against the direct sum (a Plummer-like
+    cloud of 2000 particles, 32^3 mesh): rms relative error and round-off momentum."""
+    from scipy.spatial import cKDTree
+
+    from jaxspmhd.gravity.mesh import CUTOFF_PER_SPLIT, mesh_long_range, short_range_pairs
+
+    rng = np.random.default_rng(11)
+    n, cells = 2000, 32
+    r = 1.0 / np.sqrt(rng.uniform(0.0, 1.0, n) ** (-2 / 3) - 1.0)
+    r = r[r < 5.0]
+    d = rng.normal(size=(len(r), 3))
+    x = d / np.linalg.norm(d, axis=1)[:, None] * r[:, None]
+    m = np.full(len(x), 1.0 / len(x))
+    eps = 0.02
+    lo = x.min(0) - 0.5
+    size = float((x.max(0) - lo).max()) + 0.5
+    r_split = 1.25 * size / cells
+    pairs = cKDTree(x).query_pairs(CUTOFF_PER_SPLIT * r_split, output_type="ndarray")
+    xj, mj = jnp.asarray(x), jnp.asarray(m)
+    acc = mesh_long_range(xj, mj, 1.0, cells, r_split, jnp.asarray(lo), size)
+    acc = acc + short_range_pairs(xj, mj, eps, 1.0, r_split, pairs[:, 0], pairs[:, 1])
+    exact, _ = direct_gravity(xj, mj, eps)
+    err = np.linalg.norm(np.asarray(acc - exact), axis=1) / np.linalg.norm(
+        np.asarray(exact), axis=1
+    )
+    rms = float(np.sqrt(np.mean(err**2)))
+    total = np.abs(np.sum(m[:, None] * np.asarray(acc), 0))
+    scale = np.sum(m[:, None] * np.abs(np.asarray(acc)), 0)
+    print(
+        f"P3M, {len(x)} particles, {cells}^3: rms {rms:.2e}, max {err.max():.2e}, "
+        f"momentum {np.max(total / scale):.1e}"
+    )
+    assert rms < RMS_P3M
+    assert np.max(total / scale) < 1e-12
+
+
+def test_hernquist_halo_acceleration_is_its_potential_gradient_and_its_particles_field():
+    """The static halo: g = -grad Phi (autodiff); 20,000 particles sampled from it
+    (the inverse of M(< r)) hold its M(< r) to their Poisson noise, and their direct-sum
+    field averaged over 400 directions at r = 0.5, 1, 2, 4 obeys Gauss's law."""
+    from jaxspmhd.gravity import HernquistHalo
+    from jaxspmhd.studies.gravity_solvers import hernquist_sample
+
+    halo = HernquistHalo(mass=1.0, scale=1.0)
+    x = jnp.asarray(np.random.default_rng(2).normal(size=(50, 3)))
+    grad = jax.vmap(jax.grad(lambda p: halo.potential(p)))(x)
+    np.testing.assert_allclose(halo(x), -grad, rtol=1e-12)
+    sample, m = hernquist_sample(20_000, r_max=1e4)
+    # 400 Fibonacci-sphere directions at each radius (single probes scatter by several
+    # percent: the field of the nearest particles)
+    j = np.arange(400) + 0.5
+    z, phi = 1 - 2 * j / 400, np.pi * (1 + 5**0.5) * j
+    d = np.stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z], 1)
+    radii = np.array([0.5, 1.0, 2.0, 4.0])
+    probes = (radii[:, None, None] * d[None]).reshape(-1, 3)
+    k = len(probes)
+    all_x = jnp.asarray(np.concatenate([probes, sample]))
+    all_m = jnp.asarray(np.concatenate([np.zeros(k), m * (1e4 / (1e4 + 1)) ** 2]))
+    acc, _ = direct_gravity(all_x, all_m, 1e-4, targets=jnp.arange(k))
+    radial = np.sum(np.asarray(acc) * probes, axis=1) / np.linalg.norm(probes, axis=1)
+    mean = radial.reshape(4, 400).mean(axis=1)
+    # Gauss's law: the mean over the sphere is -G M(< r) / r^2 of the sample itself
+    r_sample = np.linalg.norm(sample, axis=1)
+    enclosed = np.array([np.sum(m[r_sample < r]) for r in radii])
+    err = mean / (-enclosed / radii**2) - 1
+    print(
+        "mean g_r over 400 directions vs Gauss's law, r = 0.5, 1, 2, 4:", np.round(err, 4)
+    )
+    assert np.abs(err).max() < 0.01
+    # and the sample's enclosed mass is the analytic M(< r) to its Poisson noise
+    analytic = radii**2 / (radii + 1.0) ** 2
+    sigma = np.sqrt(analytic * (1 - analytic) / len(m))
+    assert np.all(np.abs(enclosed - analytic) < 4 * sigma)

@@ -1,0 +1,37 @@
+"""Physical units against published constants (independent of the code's own)."""
+
+import math
+
+import pytest
+
+from jaxspmhd.core.units import CODE, GALACTIC, UnitSystem
+
+
+def test_galactic_units_give_the_published_constants():
+    # G = 4.30091e-6 kpc (km/s)^2 / Msun (IAU/CODATA values) and 1 km/s = 1.02271 kpc/Gyr
+    assert GALACTIC.gravitational_constant == pytest.approx(
+        4.30091e-6 * 1.02271**2, rel=1e-4
+    )
+    assert GALACTIC.velocity_cm_s / 1e5 == pytest.approx(1 / 1.02271, rel=1e-5)
+    # the paper's eta = 6e24 cm^2/s in kpc^2/Gyr, and 1e-12 G in code units
+    assert GALACTIC.diffusivity_to_code(6e24) == pytest.approx(
+        6e24 * 3.15576e16 / 3.0856776e21**2, rel=1e-7
+    )
+    b = GALACTIC.gauss_to_code(1e-12)
+    # B_G^2 / (8 pi) equals B^2 / 2 in pressure units (Msun / (kpc Gyr^2) in erg/cm^3)
+    pressure = 1.98841e33 / (3.0856776e21 * 3.15576e16**2)
+    assert (1e-12) ** 2 / (8 * math.pi) == pytest.approx(b**2 / 2 * pressure, rel=1e-5)
+
+
+def test_snapshot_current_unit_makes_b_gauss():
+    """B's snapshot dimension is mass / (time^2 current): its cgs factor is the Gauss
+    value of one code unit."""
+    u = GALACTIC.snapshot_units()
+    factor = u["mass"] / (u["time"] ** 2 * u["current"])
+    assert factor == pytest.approx(GALACTIC.magnetic_field_gauss, rel=1e-12)
+    assert CODE.gravitational_constant == pytest.approx(6.6743e-8)
+
+
+def test_bad_unit_is_refused():
+    with pytest.raises(ValueError, match="length_cm must be > 0"):
+        UnitSystem(length_cm=0.0)
