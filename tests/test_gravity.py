@@ -17,12 +17,6 @@ from jaxspmhd.gravity import (
 RMS_P3M = 6e-3  # measured 4.0e-3
 
 
-@pytest.fixture(autouse=True)
-def _x64():
-    with jax.enable_x64(True):
-        yield
-
-
 def test_softened_force_is_minus_the_potential_gradient_and_newtonian_outside():
     eps = 0.3
     h = SUPPORT_PER_EPSILON * eps
