@@ -23,12 +23,32 @@ def test_galactic_units_give_the_published_constants():
     assert (1e-12) ** 2 / (8 * math.pi) == pytest.approx(b**2 / 2 * pressure, rel=1e-5)
 
 
-def test_snapshot_current_unit_makes_b_gauss():
-    """B's snapshot dimension is mass / (time^2 current): its cgs factor is the Gauss
-    value of one code unit."""
-    u = GALACTIC.snapshot_units()
-    factor = u["mass"] / (u["time"] ** 2 * u["current"])
-    assert factor == pytest.approx(GALACTIC.magnetic_field_gauss, rel=1e-12)
+def test_snapshot_in_galactic_units_reads_back_in_kpc_and_gauss(tmp_path):
+    """A run with GALACTIC units: swiftsimio gives positions in kpc and B in tesla equal
+    to the code B times its Gauss value (1 G = 1e-4 T)."""
+    import dataclasses
+
+    import numpy as np
+    import swiftsimio
+
+    import jaxspmhd as jsm
+    from jaxspmhd.run import io
+
+    setup = jsm.build_setup(
+        "alfven-wave", n=8, t_end=0.001, n_outputs=1, scheme="direct-induction"
+    )
+    jsm.run(dataclasses.replace(setup, units=GALACTIC), run_dir=tmp_path, progress=False)
+    path = io.list_snapshots(tmp_path)[-1]
+    data = swiftsimio.load(str(path))
+    state, _ = io.read_snapshot(path)
+    np.testing.assert_allclose(
+        np.asarray(data.gas.coordinates.to("kpc")), np.asarray(state.position), rtol=1e-6
+    )
+    tesla = np.asarray(data.gas.magnetic_flux_densities.to("T"))
+    gauss = np.asarray(state.magnetic_field) * GALACTIC.magnetic_field_gauss
+    np.testing.assert_allclose(
+        tesla * 1e4, gauss, rtol=1e-5, atol=1e-6 * np.abs(gauss).max()
+    )
     assert CODE.gravitational_constant == pytest.approx(6.6743e-8)
 
 

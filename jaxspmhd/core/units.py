@@ -4,9 +4,10 @@ units, Gauss, diffusivities in cm^2 / s), plus the ``/Units`` attributes of a sn
 
 In Gaussian units the magnetic pressure is B_G^2 / (8 pi); in code units it is
 B^2 / 2 in units of the pressure unit P_u = M_u / (L_u T_u^2), so
-B_G = sqrt(4 pi P_u) B. Snapshots give B the SWIFT dimension mass / (time^2 current),
-so the current unit is chosen as M_u / (T_u^2 B_u) with B_u = sqrt(4 pi P_u) Gauss,
-and readers (swiftsimio, yt) then show B in Gauss.
+B_G = sqrt(4 pi P_u) B. Snapshots give B the SWIFT dimension mass / (time^2 current)
+with the current in amperes, where 1 G = 1e-4 T = 0.1 g s^-2 A^-1; so the current unit
+is chosen as M_u / (T_u^2 0.1 B_u) with B_u = sqrt(4 pi P_u) Gauss, and readers
+(swiftsimio, yt) then convert B to tesla or gauss correctly.
 """
 
 from __future__ import annotations
@@ -61,7 +62,8 @@ class UnitSystem:
 
     def snapshot_units(self) -> dict[str, float]:
         """The ``units`` of :func:`jaxspmhd.run.io.write_snapshot` (module docstring)."""
-        current = self.mass_g / (self.time_s**2 * self.magnetic_field_gauss)
+        # B in g s^-2 A^-1 is 0.1 times B in gauss
+        current = self.mass_g / (self.time_s**2 * 0.1 * self.magnetic_field_gauss)
         return {
             "mass": self.mass_g,
             "length": self.length_cm,

@@ -11,6 +11,7 @@ import jax
 import numpy as np
 
 from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.core.units import CODE, UnitSystem
 from jaxspmhd.integration.rates import initialise
 from jaxspmhd.neighbours.lists import build_neighbour_list
 from jaxspmhd.schemes import HYDRO
@@ -37,6 +38,8 @@ class Setup:
     # Problem-specific diagnostics: ``extra_diagnostics(state) -> {column: value}`` on
     # the host, written as further columns of diagnostics.csv.
     extra_diagnostics: Callable | None = None
+    # The cgs value of the code units, written to every snapshot's /Units.
+    units: UnitSystem = CODE
 
 
 def settled_dt(setup: Setup) -> float:

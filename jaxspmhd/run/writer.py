@@ -127,6 +127,7 @@ class RunWriter:
             parameters=self.parameters(),
             index=index,
             extra=scheme_datasets(self.scheme, state),
+            units=self.setup.units.snapshot_units(),
         )
 
     def run_json(self, result, status: str) -> None:
