@@ -221,3 +221,58 @@ def test_hernquist_halo_acceleration_is_its_potential_gradient_and_its_particles
     analytic = radii**2 / (radii + 1.0) ** 2
     sigma = np.sqrt(analytic * (1 - analytic) / len(m))
     assert np.all(np.abs(enclosed - analytic) < 4 * sigma)
+
+
+def test_gravity_inside_a_traced_run_is_differentiable():
+    """A self-gravitating gas sphere through ``jsm.simulate`` (the list rebuilt inside
+    the run): the derivative of the final kinetic energy in the initial thermal energy
+    (a scale of u), reverse mode against central differences, to t = 0.4 (early:
+    the kinetic energy is that of the edge, pushed out by its pressure)."""
+    import jaxspmhd as jsm
+    from jaxspmhd import Box, Capacities, Config, Params
+    from jaxspmhd.gravity import DirectGravity
+    from jaxspmhd.problems.base import make_state
+    from jaxspmhd.schemes import HYDRO
+
+    rng = np.random.default_rng(5)
+    n = 200
+    x = rng.normal(size=(n, 3))
+    x = x / np.linalg.norm(x, axis=1)[:, None] * rng.random(n)[:, None] ** (1 / 3)
+    m = np.full(n, 1.0 / n)
+    config = Config(
+        box=Box(periodic=(False, False, False)), self_gravity=DirectGravity(0.1), skin=0.05
+    )
+    state = make_state(
+        x,
+        np.zeros_like(x),
+        m,
+        np.full(n, 0.15),
+        np.full(n, 1.2 * n ** (-1 / 3)),
+        dtype="float64",
+    )
+    params = Params().astype("float64")
+    capacities = Capacities.for_state(config, state)
+    dt = 0.01
+
+    def kinetic(scale):
+        result = jsm.simulate(
+            config,
+            HYDRO,
+            state.replace(internal_energy=scale * state.internal_energy),
+            params,
+            (20 * dt, 40 * dt),
+            capacities=capacities,
+            max_steps=41,
+            dt=dt,
+        )
+        return result.history["E_kin"][-1], result.flags.rebuilds
+
+    value, rebuilds = jax.jit(kinetic)(1.0)
+    grad = jax.jit(jax.grad(lambda s: kinetic(s)[0]))(1.0)
+    fd = (kinetic(1.0 + 1e-5)[0] - kinetic(1.0 - 1e-5)[0]) / 2e-5
+    print(
+        f"E_kin {float(value):.6f}, rebuilds {int(rebuilds)}, "
+        f"d E_kin / d scale {float(grad):.8e} vs {float(fd):.8e}"
+    )
+    assert int(rebuilds) >= 1
+    np.testing.assert_allclose(grad, fd, rtol=1e-6)
