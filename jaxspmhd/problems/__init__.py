@@ -15,6 +15,7 @@ from jaxspmhd.core.validation import InputError, check_state
 from jaxspmhd.problems import (
     alfven_wave,
     brio_wu,
+    galaxy,
     orszag_tang,
     roberts_flow,
     rotating_disk,
@@ -34,6 +35,7 @@ PROBLEMS: dict[str, Problem] = {
         orszag_tang.PROBLEM,
         roberts_flow.PROBLEM,
         rotating_disk.PROBLEM,
+        galaxy.PROBLEM,
     )
 }
 

@@ -1,0 +1,215 @@
+"""A small isolated disk galaxy in a static dark-matter halo (paper Sect. 4.1, reduced):
+the cheap variant of the paper's galaxy, with the halo as an analytic potential instead
+of live particles (those need a fast gravity solver, not yet built).
+
+Units are GALACTIC (kpc, Msun, Gyr; B in code units with mu0 = 1, written to the
+snapshots' /Units so readers give Gauss). Total mass 2.4e11 Msun: a Hernquist halo of
+2.2e11 Msun and scale 15 kpc, and a gas disk of 2e10 Msun, exponential in radius
+(scale 5 kpc) out to r0 = 20 kpc, Gaussian in height (0.4 kpc), ``n`` equal-mass
+particles sampled at random (seeded), self-gravitating (direct summation, softening
+``softening``). A low-density medium at rest (``igm_density``, the same particle mass)
+fills a 64 kpc cube around the disk, so the disk has no free boundary. Isothermal gas,
+c_s = 10 km/s. The disk rotates with v_phi = sqrt(R |g_R|) from the gravity of the
+halo and the gas at the particles themselves (pressure support, (c_s / v_phi)^2 of
+it, neglected). The field is the paper's ring, B_phi = b0 = 1e-12 G for
+``ring_inner`` < R < ``ring_outer`` through A_z as in the rotating disk (Sect. 3.1),
+with the paper's eta = 6e24 cm^2/s. The paper relaxes the galaxy for 0.2 Gyr before
+seeding the field; here the field is there from t = 0 (it is dynamically negligible:
+magnetic over thermal pressure below 1e-13). Extra diagnostics: the mass-weighted means of
+|B_r|, |B_phi|, |B_z| of the disk gas (R < r0, |z| < 2 kpc), in units of b0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxspmhd.core.box import Box
+from jaxspmhd.core.options import option
+from jaxspmhd.core.units import GALACTIC, KM_S_CM_S
+from jaxspmhd.gravity import DirectGravity, HernquistHalo
+from jaxspmhd.problems.base import (
+    Problem,
+    Setup,
+    make_config,
+    make_setup,
+    make_state,
+    t_end_option,
+)
+from jaxspmhd.problems.rotating_disk import cylindrical_components
+
+G = GALACTIC.gravitational_constant
+HALO_MASS, HALO_SCALE = 2.2e11, 15.0
+DISK_MASS, DISK_SCALE, DISK_RADIUS, DISK_HEIGHT = 2.0e10, 5.0, 20.0, 0.4
+BOX_HALF = 32.0
+B_RING_GAUSS = 1e-12
+ETA_CM2_S = 6e24
+
+
+@dataclass(frozen=True)
+class GalaxyOptions:
+    """Options of the isolated galaxy (lengths in kpc, times in Gyr)."""
+
+    n: int = option(int, 4000, "gas particles in the disk", low=100)
+    softening: float = option(
+        float, 0.5, "gravitational softening (kpc)", low=0.0, low_open=True
+    )
+    igm_density: float = option(
+        float, 2e4, "density of the surrounding medium (Msun/kpc^3)", low=0.0
+    )
+    ring_inner: float = option(float, 4.0, "inner radius of the B_phi ring (kpc)", low=0.0)
+    ring_outer: float = option(float, 12.0, "outer radius of the B_phi ring (kpc)", low=0.0)
+    lorentz: bool = option(bool, True, "the Lorentz force (false: kinematic field)")
+    random_seed: int = option(int, 0, "seed of the particle sampling", low=0)
+    t_end: float = t_end_option(1.0)
+
+
+SHARED_DEFAULTS = {
+    "scheme": "vector-potential",
+    "kernel": "cubic",
+    "alpha": 1.0,
+    "alpha_u": 0.0,
+    "sound_speed": 10.0 * KM_S_CM_S / GALACTIC.velocity_cm_s,
+    "eta": GALACTIC.diffusivity_to_code(ETA_CM2_S),
+    "n_outputs": 20,
+    # As in the rotating disk: without the gauge cleaning of Eq. 6 and in the Galilean
+    # form. With cleaning, the kinematic field grows 1.3e6-fold by t = 0.1 Gyr at
+    # n = 1000; without it, 2.7-fold (docs/validation.md, "Isolated galaxy").
+    "gauge_cleaning": False,
+    "galilean": True,
+}
+
+
+def disk_particles(n: int, rng):
+    """Positions of n disk particles: exponential in R truncated at r0, Gaussian in z."""
+    # inverse of the truncated exponential's M(<R) by bisection-free tabulation
+    radii = np.linspace(0.0, DISK_RADIUS, 4001)
+    cdf = 1 - (1 + radii / DISK_SCALE) * np.exp(-radii / DISK_SCALE)
+    r = np.interp(rng.uniform(0, cdf[-1], n), cdf, radii)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    z = rng.normal(0.0, DISK_HEIGHT, n)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def disk_density(position):
+    """The disk's density rho(R, z) = Sigma(R) exp(-z^2 / (2 z0^2)) / (sqrt(2 pi) z0),
+    Sigma exponential and truncated at r0 (zero beyond)."""
+    r = np.hypot(position[:, 0], position[:, 1])
+    enclosed = 1 - (1 + DISK_RADIUS / DISK_SCALE) * np.exp(-DISK_RADIUS / DISK_SCALE)
+    sigma = DISK_MASS / (2 * np.pi * DISK_SCALE**2 * enclosed) * np.exp(-r / DISK_SCALE)
+    vertical = np.exp(-0.5 * (position[:, 2] / DISK_HEIGHT) ** 2) / (
+        np.sqrt(2 * np.pi) * DISK_HEIGHT
+    )
+    return np.where(r < DISK_RADIUS, sigma * vertical, 0.0)
+
+
+def igm_particles(density: float, particle_mass: float, rng):
+    """Particles at rest filling the box outside the disk at ``density`` (equal mass)."""
+    count = int(round(density * (2 * BOX_HALF) ** 3 / particle_mass))
+    x = rng.uniform(-BOX_HALF, BOX_HALF, (count, 3))
+    outside = (np.hypot(x[:, 0], x[:, 1]) > DISK_RADIUS) | (np.abs(x[:, 2]) > 3.0)
+    return x[outside]
+
+
+def ring_potential(position, b0, inner, outer):
+    """A_z = -b0 clip(R - inner, 0, outer - inner): B_phi = b0 on inner < R < outer."""
+    a = np.zeros_like(position, dtype=np.float64)
+    r = np.hypot(position[:, 0], position[:, 1])
+    a[:, 2] = -b0 * np.clip(r - inner, 0.0, outer - inner)
+    return a
+
+
+def ring_field(position, b0, inner, outer):
+    r = np.hypot(position[:, 0], position[:, 1])
+    safe = np.where(r > 0, r, 1.0)
+    on = (r > inner) & (r < outer)
+    b = np.zeros_like(position, dtype=np.float64)
+    b[:, 0] = np.where(on, -b0 * position[:, 1] / safe, 0.0)
+    b[:, 1] = np.where(on, b0 * position[:, 0] / safe, 0.0)
+    return b
+
+
+def disk_diagnostics(b0: float):
+    def diagnostics(state) -> dict[str, float]:
+        x = np.asarray(state.position, dtype=np.float64)
+        b = np.asarray(state.magnetic_field, dtype=np.float64)
+        m = np.asarray(state.mass, dtype=np.float64)
+        disk = (np.hypot(x[:, 0], x[:, 1]) < DISK_RADIUS) & (np.abs(x[:, 2]) < 2.0)
+        comps = cylindrical_components(x[disk], b[disk])
+        names = ("disk_B_r", "disk_B_phi", "disk_B_z")
+        w = m[disk] / np.sum(m[disk])
+        row = {
+            k: float(np.sum(w * np.abs(c)) / b0) for k, c in zip(names, comps, strict=True)
+        }
+        row["disk_mean_B"] = float(np.sum(w * np.linalg.norm(b[disk], axis=1)) / b0)
+        return row
+
+    return diagnostics
+
+
+def build(options) -> Setup:
+    rng = np.random.default_rng(int(options["random_seed"]))
+    n = int(options["n"])
+    m = DISK_MASS / n
+    disk = disk_particles(n, rng)
+    igm = igm_particles(float(options["igm_density"]), m, rng)
+    x = np.concatenate([disk, igm])
+    mass = np.full(len(x), m)
+    halo = HernquistHalo(HALO_MASS, HALO_SCALE, G)
+    gravity = DirectGravity(float(options["softening"]), G)
+    acc = np.asarray(halo(jnp.asarray(x))) + np.asarray(
+        gravity(jnp.asarray(x), jnp.asarray(mass))[0]
+    )
+    r = np.hypot(x[:, 0], x[:, 1])
+    g_r = (acc[:, 0] * x[:, 0] + acc[:, 1] * x[:, 1]) / np.where(r > 0, r, 1.0)
+    v_phi = np.sqrt(np.maximum(-g_r * r, 0.0))
+    on_disk = np.arange(len(x)) < n
+    v = np.zeros_like(x)
+    safe = np.where(r > 0, r, 1.0)
+    v[:, 0] = np.where(on_disk, -v_phi * x[:, 1] / safe, 0.0)
+    v[:, 1] = np.where(on_disk, v_phi * x[:, 0] / safe, 0.0)
+    margin = 2.0 * BOX_HALF
+    box = Box(lower=(-margin,) * 3, size=(2 * margin,) * 3, periodic=(False, False, False))
+    config = make_config(
+        options,
+        box=box,
+        eos="isothermal",
+        external_acceleration=halo,
+        self_gravity=gravity,
+        lorentz_force=bool(options["lorentz"]),
+    )
+    c_s = float(options["sound_speed"])
+    # First guess of h from the set-up's density (the h solve refines it)
+    rho = np.maximum(disk_density(x), max(float(options["igm_density"]), 1e-30))
+    h0 = config.h_fact * (m / rho) ** (1 / 3)
+    state = make_state(
+        x,
+        v,
+        mass,
+        np.full(len(x), c_s**2),
+        h0,
+        dtype=options["dtype"],
+        alpha=float(options["alpha"]),
+    )
+    b0 = GALACTIC.gauss_to_code(B_RING_GAUSS)
+    inner, outer = float(options["ring_inner"]), float(options["ring_outer"])
+    return make_setup(
+        state,
+        config,
+        options,
+        vector_potential=lambda p: ring_potential(p, b0, inner, outer),
+        magnetic_field=lambda p: ring_field(p, b0, inner, outer),
+        extra_diagnostics=disk_diagnostics(b0),
+        units=GALACTIC,
+    )
+
+
+PROBLEM = Problem(
+    "galaxy",
+    "isolated gas disk in a static Hernquist halo, B_phi ring (paper Sect. 4.1, reduced)",
+    GalaxyOptions,
+    build,
+    SHARED_DEFAULTS,
+)
