@@ -16,7 +16,9 @@ it, neglected). The field is the paper's ring, B_phi = b0 = 1e-12 G for
 with the paper's eta = 6e24 cm^2/s. The paper relaxes the galaxy for 0.2 Gyr before
 seeding the field; here the field is there from t = 0 (it is dynamically negligible:
 magnetic over thermal pressure below 1e-13). Extra diagnostics: the mass-weighted means of
-|B_r|, |B_phi|, |B_z| of the disk gas (R < r0, |z| < 2 kpc), in units of b0.
+|B_r|, |B_phi|, |B_z| and |B| of the disk gas (R < r0, |z| < 2 kpc) in units of b0,
+and the gas's gravitational energy E_grav (in the halo and its own; E_tot leaves it
+out, and the isothermal gas does not conserve energy anyway).
 """
 
 from __future__ import annotations
@@ -131,7 +133,7 @@ def ring_field(position, b0, inner, outer):
     return b
 
 
-def disk_diagnostics(b0: float):
+def disk_diagnostics(b0: float, halo, gravity):
     def diagnostics(state) -> dict[str, float]:
         x = np.asarray(state.position, dtype=np.float64)
         b = np.asarray(state.magnetic_field, dtype=np.float64)
@@ -144,6 +146,10 @@ def disk_diagnostics(b0: float):
             k: float(np.sum(w * np.abs(c)) / b0) for k, c in zip(names, comps, strict=True)
         }
         row["disk_mean_B"] = float(np.sum(w * np.linalg.norm(b[disk], axis=1)) / b0)
+        # gravitational energy: the gas in the halo, sum m Phi, and its own, sum m Phi / 2
+        phi_gas = np.asarray(gravity(state.position, state.mass)[1], dtype=np.float64)
+        phi_halo = np.asarray(halo.potential(state.position), dtype=np.float64)
+        row["E_grav"] = float(np.sum(m * (phi_halo + 0.5 * phi_gas)))
         return row
 
     return diagnostics
@@ -201,7 +207,7 @@ def build(options) -> Setup:
         options,
         vector_potential=lambda p: ring_potential(p, b0, inner, outer),
         magnetic_field=lambda p: ring_field(p, b0, inner, outer),
-        extra_diagnostics=disk_diagnostics(b0),
+        extra_diagnostics=disk_diagnostics(b0, halo, gravity),
         units=GALACTIC,
     )
 
