@@ -21,3 +21,12 @@ def wave_run(tmp_path_factory):
     sets = ["--set", "n_outputs=3", "--set", "amplitude=0.01"]
     assert main(["run", *WAVE, *sets, "--out", str(out), *QUIET]) == 0
     return out
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_code():
+    """Drop JAX's compiled executables after each test module: one process compiles
+    thousands of programs over the suite, and their code mappings otherwise accumulate
+    until XLA's compiler aborts late in the run."""
+    yield
+    jax.clear_caches()
