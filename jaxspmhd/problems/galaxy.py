@@ -40,7 +40,11 @@ from jaxspmhd.problems.base import (
     make_state,
     t_end_option,
 )
-from jaxspmhd.problems.rotating_disk import cylindrical_components
+from jaxspmhd.problems.rotating_disk import (
+    cylindrical_components,
+    ring_field,
+    ring_potential,
+)
 
 G = GALACTIC.gravitational_constant
 HALO_MASS, HALO_SCALE = 2.2e11, 15.0
@@ -113,24 +117,6 @@ def igm_particles(density: float, particle_mass: float, rng):
     x = rng.uniform(-BOX_HALF, BOX_HALF, (count, 3))
     outside = (np.hypot(x[:, 0], x[:, 1]) > DISK_RADIUS) | (np.abs(x[:, 2]) > 3.0)
     return x[outside]
-
-
-def ring_potential(position, b0, inner, outer):
-    """A_z = -b0 clip(R - inner, 0, outer - inner): B_phi = b0 on inner < R < outer."""
-    a = np.zeros_like(position, dtype=np.float64)
-    r = np.hypot(position[:, 0], position[:, 1])
-    a[:, 2] = -b0 * np.clip(r - inner, 0.0, outer - inner)
-    return a
-
-
-def ring_field(position, b0, inner, outer):
-    r = np.hypot(position[:, 0], position[:, 1])
-    safe = np.where(r > 0, r, 1.0)
-    on = (r > inner) & (r < outer)
-    b = np.zeros_like(position, dtype=np.float64)
-    b[:, 0] = np.where(on, -b0 * position[:, 1] / safe, 0.0)
-    b[:, 1] = np.where(on, b0 * position[:, 0] / safe, 0.0)
-    return b
 
 
 def disk_diagnostics(b0: float, halo, gravity):

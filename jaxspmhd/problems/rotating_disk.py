@@ -97,12 +97,28 @@ def _seed_profile(r):
     )
 
 
+def ring_potential(position, b0: float, inner: float = RING[0], outer: float = RING[1]):
+    """A = A_z z_hat with A_z = -b0 clip(R - inner, 0, outer - inner) (numpy, (N, 3)):
+    the toroidal ring B_phi = b0 on inner < R < outer (the paper's Sect. 3.1 seed)."""
+    a = np.zeros_like(position, dtype=np.float64)
+    r = np.hypot(position[:, 0], position[:, 1])
+    a[:, 2] = -b0 * np.clip(r - inner, 0.0, outer - inner)
+    return a
+
+
+def ring_field(position, b0: float, inner: float = RING[0], outer: float = RING[1]):
+    """B = curl of :func:`ring_potential`: B_phi = b0 on inner < R < outer (N, 3)."""
+    x, y = position[:, 0], position[:, 1]
+    r = np.hypot(x, y)
+    b_phi = np.where((r > inner) & (r < outer), b0, 0.0)
+    return _cartesian(x, y, r, np.zeros_like(r), b_phi)
+
+
 def exact_potential(position, t: float, b0: float, b1: float, omega0: float = OMEGA0):
     """A_z of the exact solution at (N, 3) ``position`` and time ``t`` (numpy, (N, 3))."""
     x, y = position[:, 0], position[:, 1]
     r = np.hypot(x, y)
-    a = np.zeros_like(position, dtype=np.float64)
-    a[:, 2] = -b0 * np.clip(r - RING[0], 0.0, RING[1] - RING[0])
+    a = ring_potential(position, b0)
     if b1:
         omega, _ = angular_velocity(r, omega0)
         s, _ = _seed_profile(r)
