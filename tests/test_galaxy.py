@@ -2,12 +2,22 @@
 (no Lorentz force) the angular momentum about the halo's centre is kept to round-off
 (the halo, the self-gravity and the SPH pair forces are central). With the Lorentz
 force on, direct induction's -B (div B) correction, not a stress divergence, changes it
-by 1.8e-11 of sum m |x x v| over these 10 steps (the vector potential 1.5e-16)."""
+by 1.8e-11 of sum m |x x v| over these 10 steps (the vector potential 1.5e-16).
+The sampled disk follows its exponential surface density; the relaxation seeds the
+ring on the relaxed particles and a restart does not repeat it; ``jaxspmhd plot``
+draws the galaxy's figures."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 
 from jaxspmhd import Run, build_setup
+from jaxspmhd.cli import main
+from jaxspmhd.problems import PROBLEMS, galaxy
+from jaxspmhd.problems.restart import setup_from_snapshot
+from jaxspmhd.problems.rotating_disk import ring_field
+from jaxspmhd.run import io
 
 
 def angular_momentum(state):
@@ -25,6 +35,7 @@ def test_galaxy_runs_both_schemes_and_keeps_angular_momentum(scheme):
         scheme=scheme,
         dtype="float64",
         lorentz=False,
+        relax=0.0,
     )
     run = Run(setup, None, progress=False, chunk_steps=10)
     start = run.steps(0)
@@ -41,3 +52,64 @@ def test_galaxy_runs_both_schemes_and_keeps_angular_momentum(scheme):
     print(f"{scheme}: t = {float(end.time):.4f} Gyr, |L - L0| / sum m |x x v| {change:.1e}")
     assert np.all(np.isfinite(b))
     assert change < 1e-13
+
+
+def test_sampled_disk_follows_its_exponential_surface_density():
+    """40,000 sampled disk positions binned in 2 kpc rings: each ring's Sigma agrees
+    with the set-up's exponential within 4 of its Poisson standard deviations."""
+    x = galaxy.disk_particles(40_000, np.random.default_rng(1))
+    mass = np.full(len(x), galaxy.DISK_MASS / len(x))
+    edges = np.linspace(0.0, 20.0, 11)
+    sigma, _ = galaxy.disk_profiles(x, np.zeros_like(x), mass, edges)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+
+    # the exact ring masses from the exponential disk's M(<R) = 1 - (1 + R/a) exp(-R/a)
+    def cumulative(r):
+        return 1 - (1 + r / galaxy.DISK_SCALE) * np.exp(-r / galaxy.DISK_SCALE)
+
+    ring_mass = galaxy.DISK_MASS * np.diff(cumulative(edges)) / cumulative(edges[-1])
+    expected = ring_mass / (np.pi * (edges[1:] ** 2 - edges[:-1] ** 2))
+    counts = ring_mass / mass[0]
+    deviation = (sigma - expected) / (expected / np.sqrt(counts))
+    print("R", centres, "Sigma / exact", np.round(sigma / expected, 3))
+    assert np.max(np.abs(deviation)) < 4.0
+
+
+def test_relaxation_seeds_the_ring_and_a_restart_does_not_repeat_it(
+    tmp_path, monkeypatch, capsys
+):
+    options = dict(n=200, n_outputs=2, dtype="float64", scheme="direct-induction")
+    sampled = build_setup("galaxy", relax=0.0, t_end=0.002, **options)
+    relaxed = build_setup("galaxy", relax=0.003, t_end=0.002, **options)
+    x0, x1 = np.asarray(sampled.state.position), np.asarray(relaxed.state.position)
+    moved = np.max(np.linalg.norm(x1 - x0, axis=1))
+    assert float(relaxed.state.time) == 0.0 and moved > 0.01  # kpc
+    b0, inner, outer = (
+        galaxy.GALACTIC.gauss_to_code(galaxy.B_RING_GAUSS),
+        float(relaxed.options["ring_inner"]),
+        float(relaxed.options["ring_outer"]),
+    )
+    np.testing.assert_allclose(
+        np.asarray(relaxed.state.magnetic), ring_field(x1, b0, inner, outer), atol=1e-15
+    )
+    run_dir = tmp_path / "galaxy"
+    Run(relaxed, run_dir, progress=False).execute()
+    snapshots = io.list_snapshots(run_dir)
+
+    def no_relaxation(setup):
+        raise AssertionError("a restart ran the relaxation again")
+
+    problem = dataclasses.replace(PROBLEMS["galaxy"], prepare=no_relaxation)
+    monkeypatch.setitem(PROBLEMS, "galaxy", problem)
+    restarted, state, index = setup_from_snapshot(snapshots[1])
+    assert index == 1 and float(state.time) == pytest.approx(0.001)
+    monkeypatch.undo()
+    assert main(["plot", str(run_dir)]) == 0
+    names = sorted(p.name for p in run_dir.glob("*.png"))
+    assert names == [
+        "diagnostics.png",
+        "galaxy.png",
+        "galaxy_history.png",
+        "galaxy_profiles.png",
+    ]
+    assert all(p.stat().st_size > 20_000 for p in run_dir.glob("galaxy*.png"))

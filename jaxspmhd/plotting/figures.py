@@ -76,11 +76,12 @@ def _save(fig, path: Path, written: list[Path]) -> None:
 
 
 def plot_run(run_dir, references: bool = True) -> list[Path]:
-    """Write the problem figure of the last snapshot, the diagnostics figure, the
+    """Write the problem figure of the last snapshot (and, for some, one from the
+    first and last snapshots), the diagnostics figure, the
     problem's history figure and, with ``references``, the figures against a reference
     that must first be computed (the Orszag-Tang grid solution: a minute or two)."""
     from jaxspmhd.plotting.history import HISTORY_FIGURES, NEEDS_REFERENCE, RunHistory
-    from jaxspmhd.plotting.problems import FIGURES, REFERENCE_FIGURES
+    from jaxspmhd.plotting.problems import FIGURES, REFERENCE_FIGURES, RUN_FIGURES
 
     run_dir = Path(run_dir)
     meta = json.loads((run_dir / "run.json").read_text())
@@ -92,6 +93,8 @@ def plot_run(run_dir, references: bool = True) -> list[Path]:
     last = load_for_plot(snapshots[-1])
     if problem in FIGURES:
         _save(FIGURES[problem](last), run_dir / f"{problem}.png", written)
+    if problem in RUN_FIGURES:
+        _save(RUN_FIGURES[problem](run_dir), run_dir / f"{problem}_profiles.png", written)
     diag_path = run_dir / "diagnostics.csv"
     if diag_path.exists():
         _save(

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxspmhd.plotting import orszag_tang, shock_tubes  # noqa: E402
+from jaxspmhd.plotting import galaxy, orszag_tang, shock_tubes  # noqa: E402
 from jaxspmhd.plotting.figures import load_for_plot  # noqa: E402
 from jaxspmhd.run import io  # noqa: E402
 
@@ -166,6 +166,7 @@ HISTORY_FIGURES = {
     "rotating-disk": rotating_disk_figure,
     "roberts-flow": roberts_flow_figure,
     "orszag-tang": orszag_tang.energy_figure,
+    "galaxy": galaxy.history_figure,
 }
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from jaxspmhd.plotting import orszag_tang, shock_tubes
+from jaxspmhd.plotting import galaxy, orszag_tang, shock_tubes
 from jaxspmhd.plotting.figures import sound_wave_figure
 from jaxspmhd.plotting.maps import slice_map
 
@@ -76,4 +76,8 @@ FIGURES = {
     "brio-wu": brio_wu_figure,
     "sod": sod_figure,
     "sound-wave": sound_wave_figure,
+    "galaxy": galaxy.slices_figure,
 }
+
+# Figures drawn from the whole run directory (first and last snapshot).
+RUN_FIGURES = {"galaxy": galaxy.profiles_figure}

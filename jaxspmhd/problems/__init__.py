@@ -75,14 +75,16 @@ def _scheme_of(problem: Problem, overrides: dict[str, Any]) -> str:
     return spec.parse("scheme", overrides.get("scheme", default))
 
 
-def build_setup(name: str, **overrides: Any) -> Setup:
+def build_setup(name: str, *, prepared: bool = True, **overrides: Any) -> Setup:
     """Build problem ``name`` with options overridden by keyword.
 
     Values may be strings (as from ``--set key=value``): each is parsed by its option's
     type and checked against its range, and an unknown name, a bad value or an initial
     state that cannot run (particles outside the box, a box shorter than two kernel
     supports) raises :class:`InputError` naming the option, the value and the range.
-    Returns a finished :class:`Setup` with its scheme and initial field.
+    Returns a finished :class:`Setup` with its scheme and initial field; with
+    ``prepared=False`` the problem's preparation run (``Problem.prepare``) is skipped,
+    as a restart does.
     """
     problem = get_problem(name)
     scheme_name = _scheme_of(problem, overrides)
@@ -103,6 +105,8 @@ def build_setup(name: str, **overrides: Any) -> Setup:
     except ValueError as err:
         raise InputError(f"problem {name!r}: {err}") from None
     setup = dataclasses.replace(setup, problem=name)
+    if prepared and problem.prepare is not None:
+        setup = problem.prepare(setup)
     setup = with_scheme(
         setup,
         SCHEMES[scheme_name].from_options(

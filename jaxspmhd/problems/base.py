@@ -20,13 +20,18 @@ class Problem:
     """A problem: its name and one-line description, its own options (a frozen
     dataclass whose fields carry an :class:`~jaxspmhd.core.options.Option` each), its
     defaults for the shared options and physical parameters, and ``build``, which
-    turns the parsed options (a dict of every option by name) into a :class:`Setup`."""
+    turns the parsed options (a dict of every option by name) into a :class:`Setup`.
+
+    ``prepare``, optional, evolves the built set-up before its field is seeded (the
+    galaxy's relaxation). A restart skips it: its snapshot already holds the prepared
+    state."""
 
     name: str
     description: str
     options: type
     build: Callable[[dict[str, Any]], Setup]
     defaults: dict[str, Any] = field(default_factory=dict)
+    prepare: Callable[[Setup], Setup] | None = None
 
 
 SCHEME_NAMES = ("hydro", "vector-potential", "direct-induction")

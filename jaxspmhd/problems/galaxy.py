@@ -13,16 +13,19 @@ c_s = 10 km/s. The disk rotates with v_phi = sqrt(R |g_R|) from the gravity of t
 halo and the gas at the particles themselves (pressure support, (c_s / v_phi)^2 of
 it, neglected). The field is the paper's ring, B_phi = b0 = 1e-12 G for
 ``ring_inner`` < R < ``ring_outer`` through A_z as in the rotating disk (Sect. 3.1),
-with the paper's eta = 6e24 cm^2/s. The paper relaxes the galaxy for 0.2 Gyr before
-seeding the field; here the field is there from t = 0 (it is dynamically negligible:
-magnetic over thermal pressure below 1e-13). Extra diagnostics: the mass-weighted means of
-|B_r|, |B_phi|, |B_z| and |B| of the disk gas (R < r0, |z| < 2 kpc) in units of b0,
-and the gas's gravitational energy E_grav (in the halo and its own; E_tot leaves it
-out, and the isothermal gas does not conserve energy anyway).
+with the paper's eta = 6e24 cm^2/s. As in the paper, the galaxy first relaxes without a
+field (``relax``, default 0.2 Gyr: hydrodynamics and gravity, a run of its own before
+the set-up is returned); the ring is then seeded on the relaxed particles and the clock
+restarts at t = 0. ``relax=0`` seeds the sampled disk directly. Extra diagnostics:
+the mass-weighted means of |B_r|, |B_phi|, |B_z| and |B| of the disk gas (R < r0,
+|z| < 2 kpc) in units of b0, and the gas's gravitational energy E_grav (in the halo
+and its own; E_tot leaves it out, and the isothermal gas does not conserve energy
+anyway).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import jax.numpy as jnp
@@ -45,6 +48,7 @@ from jaxspmhd.problems.rotating_disk import (
     ring_field,
     ring_potential,
 )
+from jaxspmhd.run.driver import run as run_setup
 
 G = GALACTIC.gravitational_constant
 HALO_MASS, HALO_SCALE = 2.2e11, 15.0
@@ -69,6 +73,9 @@ class GalaxyOptions:
     ring_outer: float = option(float, 12.0, "outer radius of the B_phi ring (kpc)", low=0.0)
     lorentz: bool = option(bool, True, "the Lorentz force (false: kinematic field)")
     random_seed: int = option(int, 0, "seed of the particle sampling", low=0)
+    relax: float = option(
+        float, 0.2, "relaxation without a field before the seed (Gyr)", low=0.0
+    )
     t_end: float = t_end_option(1.0)
 
 
@@ -103,12 +110,11 @@ def disk_density(position):
     """The disk's density rho(R, z) = Sigma(R) exp(-z^2 / (2 z0^2)) / (sqrt(2 pi) z0),
     Sigma exponential and truncated at r0 (zero beyond)."""
     r = np.hypot(position[:, 0], position[:, 1])
-    enclosed = 1 - (1 + DISK_RADIUS / DISK_SCALE) * np.exp(-DISK_RADIUS / DISK_SCALE)
-    sigma = DISK_MASS / (2 * np.pi * DISK_SCALE**2 * enclosed) * np.exp(-r / DISK_SCALE)
+    sigma = exact_surface_density(r)
     vertical = np.exp(-0.5 * (position[:, 2] / DISK_HEIGHT) ** 2) / (
         np.sqrt(2 * np.pi) * DISK_HEIGHT
     )
-    return np.where(r < DISK_RADIUS, sigma * vertical, 0.0)
+    return sigma * vertical
 
 
 def igm_particles(density: float, particle_mass: float, rng):
@@ -139,6 +145,59 @@ def disk_diagnostics(b0: float, halo, gravity):
         return row
 
     return diagnostics
+
+
+DISK_HALF_THICKNESS = 2.0
+
+
+def disk_profiles(position, velocity, mass, edges):
+    """The disk gas's radial profiles on the cylindrical-radius bins ``edges`` (kpc):
+    surface density Sigma(R) = sum m / (pi (R_out^2 - R_in^2)) of the particles with
+    |z| < 2 kpc, and their mass-weighted mean rotation velocity v_phi(R) (NaN in an
+    empty bin). Numpy in, numpy out."""
+    x, v, m = (np.asarray(a, dtype=np.float64) for a in (position, velocity, mass))
+    r = np.hypot(x[:, 0], x[:, 1])
+    v_phi = (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) / np.where(r > 0, r, 1.0)
+    near = np.abs(x[:, 2]) < DISK_HALF_THICKNESS
+    mass_in, _ = np.histogram(r[near], edges, weights=m[near])
+    momentum, _ = np.histogram(r[near], edges, weights=(m * v_phi)[near])
+    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return mass_in / area, np.where(mass_in > 0, momentum / mass_in, np.nan)
+
+
+def exact_surface_density(radius):
+    """The set-up's Sigma(R): exponential, scale 5 kpc, truncated at r0 = 20 kpc."""
+    enclosed = 1 - (1 + DISK_RADIUS / DISK_SCALE) * np.exp(-DISK_RADIUS / DISK_SCALE)
+    central = DISK_MASS / (2 * np.pi * DISK_SCALE**2 * enclosed)
+    return np.where(radius < DISK_RADIUS, central * np.exp(-radius / DISK_SCALE), 0.0)
+
+
+def relax(setup: Setup) -> Setup:
+    """The paper's relaxation: the galaxy evolves ``relax`` Gyr with hydrodynamics and
+    gravity and no field; the relaxed particles (positions, velocities, h) become the
+    initial state at t = 0, on which the field is then seeded."""
+    duration = float(setup.options["relax"])
+    if duration <= 0:
+        return setup
+    relaxing = dataclasses.replace(
+        setup, output_times=np.array([duration]), scheme=None, extra_diagnostics=None
+    )
+    relaxed = run_setup(relaxing, None)
+    s = relaxed.state
+    zero = jnp.zeros_like(s.time)
+    state = setup.state.replace(
+        position=s.position,
+        velocity=s.velocity,
+        smoothing_length=s.smoothing_length,
+        density=s.density,
+        omega=s.omega,
+        viscosity_alpha=s.viscosity_alpha,
+        time=zero,
+        step=jnp.zeros_like(s.step),
+        dt=zero,
+    )
+    return dataclasses.replace(setup, state=state)
 
 
 def build(options) -> Setup:
@@ -204,4 +263,5 @@ PROBLEM = Problem(
     GalaxyOptions,
     build,
     SHARED_DEFAULTS,
+    prepare=relax,
 )

@@ -48,7 +48,7 @@ def setup_from_snapshot(path, **overrides: Any) -> tuple[Setup, State, int]:
     options = {k: v for k, v in parameters.items() if k in specs}
     options.update(overrides)
     try:
-        setup = build_setup(problem, **options)
+        setup = build_setup(problem, prepared=False, **options)
         check_state(state, setup.config, all_fields=True)
     except InputError as err:
         raise InputError(f"snapshot {path}: {err}") from None
