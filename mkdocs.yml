@@ -17,6 +17,7 @@ nav:
       - Rotating disk: notebooks/rotating_disk.ipynb
       - Brio-Wu shock tube: notebooks/brio_wu.ipynb
       - Orszag-Tang vortex: notebooks/orszag_tang.ipynb
+      - Isolated galaxy: notebooks/galaxy.ipynb
 plugins:
   - search
   - mkdocstrings:

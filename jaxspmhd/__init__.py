@@ -6,7 +6,8 @@ Everything a user calls is reached from here (``import jaxspmhd as jsm``):
 - running: :func:`run`, :class:`Run`, :class:`RunResult`, :class:`SimulationError`,
   :class:`InputError`;
 - the step: :func:`make_step`, :func:`make_solver`, :func:`advance`, :class:`Status`,
-  :func:`check_status`, :class:`State`, :class:`Params`, :class:`Config`, :class:`Box`;
+  :func:`check_status`, :class:`State` (with :class:`Collisionless`), :class:`Params`,
+  :class:`Config`, :class:`Box`;
 - a whole run as one JAX function: :func:`simulate` (jit, vmap, grad, jvp),
   :class:`Capacities`, :class:`Simulation`, :class:`RunFlags`, :func:`redo_until_fits`;
 - schemes and kernels: :class:`VectorPotential`, :class:`DirectInduction`,
@@ -33,7 +34,7 @@ from jaxspmhd.core.kernels import (  # noqa: E402
     WendlandC4,
     get_kernel,
 )
-from jaxspmhd.core.state import Config, Params, State  # noqa: E402
+from jaxspmhd.core.state import Collisionless, Config, Params, State  # noqa: E402
 from jaxspmhd.gravity import DirectGravity, HernquistHalo  # noqa: E402
 from jaxspmhd.integration import (  # noqa: E402
     Capacities,
@@ -93,6 +94,7 @@ __all__ = [
     "SimulationError",
     "Solver",
     "State",
+    "Collisionless",
     "Status",
     "StepResult",
     "VectorPotential",

@@ -8,6 +8,9 @@ ring on the relaxed particles and a restart does not repeat it; ``jaxspmhd plot`
 draws the galaxy's figures."""
 
 import dataclasses
+import subprocess
+import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -113,3 +116,65 @@ def test_relaxation_seeds_the_ring_and_a_restart_does_not_repeat_it(
         "galaxy_profiles.png",
     ]
     assert all(p.stat().st_size > 20_000 for p in run_dir.glob("galaxy*.png"))
+
+
+def sampled_in_child(n, mass, scale, g, seed=0, r_max=None):
+    """galpy's halo sample drawn in a child process (as in test_halo), so this test
+    process does not load galpy's OpenMP and GSL libraries beside numba and XLA."""
+    code = (
+        "import sys, numpy as np; from jaxspmhd.problems.halo import hernquist_halo; "
+        f"x, v, m = hernquist_halo({n}, {mass!r}, {scale!r}, {g!r}, seed={seed}); "
+        "np.savez(sys.argv[1], x=x, v=v, m=m)"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        out = f"{tmp}/halo.npz"
+        subprocess.run([sys.executable, "-c", code, out], check=True)
+        data = np.load(out)
+        return data["x"], data["v"], data["m"]
+
+
+def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypatch):
+    """Gas and 800 dark-matter particles under their mutual direct-sum gravity,
+    kinematic field, 10 steps in float64: the dark matter moves, the step obeys its
+    gravity criterion, and the momentum and angular momentum of all particles
+    together are kept to round-off (every force is pairwise and central)."""
+    monkeypatch.setattr(galaxy, "hernquist_halo", sampled_in_child)
+    setup = build_setup(
+        "galaxy",
+        n=200,
+        halo="live",
+        n_dark=800,
+        relax=0.0,
+        t_end=0.01,
+        n_outputs=1,
+        scheme="vector-potential",
+        dtype="float64",
+        lorentz=False,
+    )
+    assert setup.config.external_acceleration is None
+    run = Run(setup, None, progress=False, chunk_steps=10)
+    start = run.steps(0)
+    end = run.steps(10, start)
+    dark0, dark1 = start.collisionless, end.collisionless
+    assert dark1.n_particles == 800 and int(end.step) == 10
+
+    def totals(state):
+        d = state.collisionless
+        m = np.concatenate([np.asarray(state.mass), np.asarray(d.mass)])[:, None]
+        x = np.concatenate([np.asarray(state.position), np.asarray(d.position)])
+        v = np.concatenate([np.asarray(state.velocity), np.asarray(d.velocity)])
+        return np.sum(m * v, 0), np.sum(m * np.cross(x, v), 0), m, x, v
+
+    p0, l0, m, x, v = totals(start)
+    p1, l1, *_ = totals(end)
+    p_scale = np.sum(m * np.linalg.norm(v, axis=1, keepdims=True))
+    l_scale = np.sum(m[:, 0] * np.linalg.norm(np.cross(x, v), axis=1))
+    moved = np.max(np.linalg.norm(np.asarray(dark1.position - dark0.position), axis=1))
+    dp = np.max(np.abs(p1 - p0)) / p_scale
+    dl = np.max(np.abs(l1 - l0)) / l_scale
+    print(f"dark matter moved up to {moved:.3f} kpc; |dp| {dp:.1e}, |dL| {dl:.1e}")
+    assert moved > 0.1
+    assert dp < 1e-13 and dl < 1e-13
+    a = np.linalg.norm(np.asarray(dark0.acceleration), axis=1)
+    limit = float(setup.params.c_force) * np.min(np.sqrt(0.5 / a))
+    assert float(start.dt) <= limit * (1 + 1e-12)

@@ -185,9 +185,10 @@ def test_p3m_matches_direct_summation_and_conserves_momentum():
 
 
 def test_hernquist_halo_acceleration_is_its_potential_gradient_and_its_particles_field():
-    """The static halo: g = -grad Phi (autodiff); 20,000 particles sampled from it
-    (the inverse of M(< r)) hold its M(< r) to their Poisson noise, and their direct-sum
-    field averaged over 400 directions at r = 0.5, 1, 2, 4 obeys Gauss's law."""
+    """The static halo: g = -grad Phi (autodiff), also softened; 20,000 particles
+    sampled from it (the inverse of M(< r)) hold its M(< r) to their Poisson noise, and
+    their direct-sum field averaged over 400 directions at r = 0.5, 1, 2, 4 obeys
+    Gauss's law."""
     from jaxspmhd.gravity import HernquistHalo
     from jaxspmhd.studies.gravity_solvers import hernquist_sample
 
@@ -195,6 +196,16 @@ def test_hernquist_halo_acceleration_is_its_potential_gradient_and_its_particles
     x = jnp.asarray(np.random.default_rng(2).normal(size=(50, 3)))
     grad = jax.vmap(jax.grad(lambda p: halo.potential(p)))(x)
     np.testing.assert_allclose(halo(x), -grad, rtol=1e-12)
+    # softened: still -grad Phi, harmonic in its core, the cusp's field far outside it
+    soft = HernquistHalo(mass=1.0, scale=1.0, softening=0.1)
+    grad = jax.vmap(jax.grad(lambda p: soft.potential(p)))(x)
+    np.testing.assert_allclose(soft(x), -grad, rtol=1e-12)
+    small = jnp.asarray([[1e-4, -2e-4, 3e-4]])
+    # the core's linear field, to its O((r / epsilon)^2) = 1.4e-5 correction
+    np.testing.assert_allclose(soft(small), -small / (0.1 * 1.1**2), rtol=4e-5)
+    far = jnp.asarray([[30.0, 0.0, 0.0]])
+    # outside it, the cusp's field to its 1.5 (epsilon / r)^2 = 1.7e-5 correction
+    np.testing.assert_allclose(soft(far), halo(far), rtol=3e-5)
     sample, m = hernquist_sample(20_000, r_max=1e4)
     # 400 Fibonacci-sphere directions at each radius (single probes scatter by several
     # percent: the field of the nearest particles)

@@ -1,10 +1,12 @@
 """Snapshots load in the readers SPH users have: swiftsimio, yt (through the frontend
 jaxspmhd registers) and pynbody, each with units, and the values match ours."""
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from jaxspmhd import build_setup, write_snapshot
+from jaxspmhd.core.state import Collisionless
 from jaxspmhd.run import io
 
 
@@ -71,3 +73,45 @@ def test_pynbody_reads_snapshot_with_units(wave_run):
     assert str(gas["rho"].units) == "g cm**-3" and str(gas["pos"].units) == "cm"
     np.testing.assert_allclose(np.asarray(gas["rho"]), np.asarray(state.density))
     assert float(snap.properties["time"].in_units("s")) == pytest.approx(0.12)
+
+
+def test_collisionless_particles_are_part_type_1_in_every_reader(tmp_path):
+    """A snapshot with collisionless particles: PartType1 round-trips through our
+    reader and is swiftsimio's dark_matter and yt's PartType1, with the same values."""
+    setup = build_setup("sod", n=16, dtype="float64")
+    rng = np.random.default_rng(3)
+    n_dark = 50
+    lower, size = np.asarray(setup.config.box.lower), np.asarray(setup.config.box.size)
+    dark = Collisionless(
+        position=jnp.asarray(lower + size * rng.uniform(0.1, 0.9, (n_dark, 3))),
+        velocity=jnp.asarray(rng.normal(size=(n_dark, 3))),
+        mass=jnp.asarray(rng.uniform(1.0, 2.0, n_dark)),
+        acceleration=jnp.asarray(rng.normal(size=(n_dark, 3))),
+        particle_id=jnp.arange(1000, 1000 + n_dark, dtype=jnp.int32),
+    )
+    state = setup.state.replace(collisionless=dark)
+    path = write_snapshot(
+        tmp_path / "dark.hdf5",
+        state,
+        setup.config,
+        scheme="hydro",
+        pressure=np.ones(state.n_particles),
+        parameters={"problem": "sod"},
+    )
+    back, _ = io.read_snapshot(path)
+    for name in ("position", "velocity", "mass", "acceleration", "particle_id"):
+        np.testing.assert_array_equal(
+            np.asarray(getattr(back.collisionless, name)), np.asarray(getattr(dark, name))
+        )
+    swiftsimio = pytest.importorskip("swiftsimio")
+    data = swiftsimio.load(str(path))
+    np.testing.assert_allclose(np.asarray(data.dark_matter.coordinates), dark.position)
+    np.testing.assert_allclose(np.asarray(data.dark_matter.masses), dark.mass)
+    yt = pytest.importorskip("yt")
+    ds = yt.load(str(path))
+    ad = ds.all_data()
+    ids = np.asarray(ad["PartType1", "ParticleIDs"]).astype(int) - 1000
+    np.testing.assert_allclose(
+        np.asarray(ad["PartType1", "Coordinates"]), np.asarray(dark.position)[ids]
+    )
+    assert ad["PartType0", "Coordinates"].shape[0] == state.n_particles

@@ -15,6 +15,27 @@ from jaxspmhd.core.kernels import CubicSpline, Kernel
 
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
+class Collisionless:
+    """Collisionless particles (dark matter, ``PartType1``): gravity only, advanced in
+    the gas's leapfrog. Shapes: M particles; vectors (M, 3). ``acceleration`` is the
+    gravity of the last force evaluation."""
+
+    position: jax.Array
+    velocity: jax.Array
+    mass: jax.Array
+    acceleration: jax.Array
+    particle_id: jax.Array
+
+    @property
+    def n_particles(self) -> int:
+        return self.position.shape[0]
+
+    def replace(self, **changes) -> Collisionless:
+        return dataclasses.replace(self, **changes)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
 class State:
     """Immutable particle state. Shapes: N particles; vectors (N, 3).
 
@@ -28,6 +49,8 @@ class State:
     potential), ``cleaning`` its scalar (psi / c_h or the gauge phi), both with their
     rates; ``magnetic_field`` is the B the force uses (smoothed for the vector potential)
     and ``magnetic_divergence`` div B of the unsmoothed field.
+
+    ``collisionless``: the dark-matter particles of a run with a live halo, or None.
     """
 
     position: jax.Array
@@ -52,6 +75,7 @@ class State:
     time: jax.Array
     step: jax.Array
     dt: jax.Array
+    collisionless: Collisionless | None = None
 
     @property
     def n_particles(self) -> int:

@@ -111,7 +111,20 @@ def make_step(
             magnetic=mag_half + half * state.magnetic_rate,
             cleaning=clean_half + half * state.cleaning_rate,
         )
+        dark = state.collisionless
+        if dark is not None:
+            # the same kick-drift for the collisionless particles, gravity only
+            dark_v_half = dark.velocity + half * dark.acceleration
+            dark = dark.replace(
+                position=box.wrap(dark.position + dt * dark_v_half),
+                velocity=dark_v_half + half * dark.acceleration,
+            )
+            predicted = predicted.replace(collisionless=dark)
         rates = compute_rates(config, params, predicted, nbr, t_new, scheme)
+        if dark is not None:
+            dark = dark.replace(
+                velocity=dark_v_half + half * rates.collisionless_acceleration
+            )
         velocity = v_pred if kinematic is not None else v_half + half * rates.acceleration
         alpha = alpha_half + half * rates.alpha_rate
         if config.viscosity_switch:
@@ -128,9 +141,11 @@ def make_step(
                 cleaning=clean_half + half * rates.cleaning_rate,
                 time=t_new,
                 step=state.step + 1,
+                collisionless=dark,
             ),
             rates,
             params,
+            config,
         )
         valid = neighbours.is_valid(nbr, x_new, rates.smoothing_length, box, support)
         finite = jnp.all(
@@ -147,6 +162,11 @@ def make_step(
                         new.magnetic,
                         new.cleaning,
                         new.dt,
+                        *(
+                            ()
+                            if dark is None
+                            else (new.collisionless.position, new.collisionless.velocity)
+                        ),
                     )
                 ]
             )

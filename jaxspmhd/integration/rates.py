@@ -30,6 +30,7 @@ class Rates(NamedTuple):
     cleaning_rate: jax.Array
     magnetic_field: jax.Array
     magnetic_divergence: jax.Array
+    collisionless_acceleration: jax.Array | None = None
 
 
 def viscosity_alpha(config: Config, params: Params, state: State):
@@ -57,6 +58,33 @@ def density_of(config: Config, state: State, nbr: NeighbourList, iterations=None
         batch_size=config.batch_size,
         reevaluate=config.reevaluate_density if iterations is None else True,
     )
+
+
+def gravity(config: Config, params: Params, state: State, time):
+    """The gravitational accelerations of the gas and of the collisionless particles
+    (None without them; each entry None where no gravity acts): the external field
+    at each particle, plus the self-gravity of all particles together, gas and
+    collisionless, from one call of the solver on both sets."""
+    dark = state.collisionless
+    gas = dark_acc = None
+    if config.external_acceleration is not None:
+        gas = config.external_acceleration(state.position, time, params)
+        if dark is not None:
+            dark_acc = config.external_acceleration(dark.position, time, params)
+    if config.self_gravity is not None:
+        if dark is None:
+            own = config.self_gravity(state.position, state.mass)[0]
+        else:
+            both = config.self_gravity(
+                jnp.concatenate([state.position, dark.position]),
+                jnp.concatenate([state.mass, dark.mass]),
+            )[0]
+            own, dark_own = both[: state.n_particles], both[state.n_particles :]
+            dark_acc = dark_own if dark_acc is None else dark_acc + dark_own
+        gas = own if gas is None else gas + own
+    if dark is not None and dark_acc is None:
+        dark_acc = jnp.zeros_like(dark.position)
+    return gas, dark_acc
 
 
 def compute_rates(
@@ -98,10 +126,9 @@ def compute_rates(
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
-    if config.external_acceleration is not None:
-        acc = acc + config.external_acceleration(state.position, time, params)
-    if config.self_gravity is not None:
-        acc = acc + config.self_gravity(state.position, state.mass)[0]
+    gas_gravity, dark_gravity = gravity(config, params, state, time)
+    if gas_gravity is not None:
+        acc = acc + gas_gravity
     if config.viscosity_switch:
         alpha_rate = viscosity_switch_rate(
             params,
@@ -136,6 +163,7 @@ def compute_rates(
         induction.cleaning_rate,
         field.force_field,
         induction.divergence,
+        dark_gravity,
     )
 
 
@@ -155,7 +183,22 @@ def timestep(params: Params, smoothing_length, signal_speed, acceleration):
     return jnp.where(eta > 0, jnp.minimum(dt, dt_diffusion), dt)
 
 
-def _with_rates(state: State, rates: Rates, params: Params) -> State:
+def collisionless_timestep(params: Params, softening, acceleration):
+    """dt = C_force sqrt(epsilon / |a|) over the collisionless particles (the gravity-only
+    form of the force criterion, with the softening length for h, as Gadget-2's
+    Eq. 34)."""
+    acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
+    tiny = jnp.finfo(acc.dtype).tiny
+    return params.c_force * jnp.min(jnp.sqrt(softening / jnp.maximum(acc, tiny)))
+
+
+def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> State:
+    dt = timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration)
+    dark = state.collisionless
+    if dark is not None:
+        dark = dark.replace(acceleration=rates.collisionless_acceleration)
+        softening = config.self_gravity.softening
+        dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark.acceleration))
     return state.replace(
         density=rates.density,
         smoothing_length=rates.smoothing_length,
@@ -168,7 +211,8 @@ def _with_rates(state: State, rates: Rates, params: Params) -> State:
         cleaning_rate=rates.cleaning_rate,
         magnetic_field=rates.magnetic_field,
         magnetic_divergence=rates.magnetic_divergence,
-        dt=timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration),
+        dt=dt,
+        collisionless=dark,
     )
 
 
@@ -184,4 +228,4 @@ def initialise(
             velocity=config.prescribed_velocity(state.position, state.time, params)
         )
     rates = compute_rates(config, params, state, nbr, state.time, scheme)
-    return _with_rates(state, rates, params)
+    return _with_rates(state, rates, params, config)

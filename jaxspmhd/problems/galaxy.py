@@ -1,6 +1,7 @@
-"""A small isolated disk galaxy in a static dark-matter halo (paper Sect. 4.1, reduced):
-the cheap variant of the paper's galaxy, with the halo as an analytic potential instead
-of live particles (those need a fast gravity solver, not yet built).
+"""A small isolated disk galaxy in a dark-matter halo (paper Sect. 4.1, reduced). The
+halo is an analytic Hernquist potential (``halo=static``, the cheap default) or
+``n_dark`` collisionless particles sampled from its equilibrium distribution function
+(``halo=live``, ``PartType1`` in the snapshots), both under direct-summation gravity.
 
 Units are GALACTIC (kpc, Msun, Gyr; B in code units with mu0 = 1, written to the
 snapshots' /Units so readers give Gauss). Total mass 2.4e11 Msun: a Hernquist halo of
@@ -8,19 +9,21 @@ snapshots' /Units so readers give Gauss). Total mass 2.4e11 Msun: a Hernquist ha
 (scale 5 kpc) out to r0 = 20 kpc, Gaussian in height (0.4 kpc), ``n`` equal-mass
 particles sampled at random (seeded), self-gravitating (direct summation, softening
 ``softening``). A low-density medium at rest (``igm_density``, the same particle mass)
-fills a 64 kpc cube around the disk, so the disk has no free boundary. Isothermal gas,
-c_s = 10 km/s. The disk rotates with v_phi = sqrt(R |g_R|) from the gravity of the
-halo and the gas at the particles themselves (pressure support, (c_s / v_phi)^2 of
-it, neglected). The field is the paper's ring, B_phi = b0 = 1e-12 G for
+fills a 64 kpc cube around the disk, so the disk has no free boundary. Isothermal
+gas, c_s = 30 km/s (so the disk is Toomre-stable). The halo's static potential is
+softened with the same ``softening`` (a core, not a cusp). The disk rotates with
+v_phi = sqrt(R |g_R|) from the gravity of the halo and the gas at the particles
+themselves (the pressure support, (c_s / v_phi)^2 of it or about 4%, is left to the
+relaxation). The field is the paper's ring, B_phi = b0 = 1e-12 G for
 ``ring_inner`` < R < ``ring_outer`` through A_z as in the rotating disk (Sect. 3.1),
 with the paper's eta = 6e24 cm^2/s. As in the paper, the galaxy first relaxes without a
 field (``relax``, default 0.2 Gyr: hydrodynamics and gravity, a run of its own before
 the set-up is returned); the ring is then seeded on the relaxed particles and the clock
 restarts at t = 0. ``relax=0`` seeds the sampled disk directly. Extra diagnostics:
 the mass-weighted means of |B_r|, |B_phi|, |B_z| and |B| of the disk gas (R < r0,
-|z| < 2 kpc) in units of b0, and the gas's gravitational energy E_grav (in the halo
-and its own; E_tot leaves it out, and the isothermal gas does not conserve energy
-anyway).
+|z| < 2 kpc) in units of b0, and the gravitational energy E_grav of all particles
+(in the static halo and their own; E_tot leaves it out, and the isothermal gas does
+not conserve energy anyway). E_kin and the momenta include the dark matter.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np
 
 from jaxspmhd.core.box import Box
 from jaxspmhd.core.options import option
+from jaxspmhd.core.state import Collisionless
 from jaxspmhd.core.units import GALACTIC, KM_S_CM_S
 from jaxspmhd.gravity import DirectGravity, HernquistHalo
 from jaxspmhd.problems.base import (
@@ -43,6 +47,7 @@ from jaxspmhd.problems.base import (
     make_state,
     t_end_option,
 )
+from jaxspmhd.problems.halo import hernquist_halo
 from jaxspmhd.problems.rotating_disk import (
     cylindrical_components,
     ring_field,
@@ -76,6 +81,13 @@ class GalaxyOptions:
     relax: float = option(
         float, 0.2, "relaxation without a field before the seed (Gyr)", low=0.0
     )
+    halo: str = option(
+        str,
+        "static",
+        "dark matter: an analytic potential or collisionless particles",
+        choices=("static", "live"),
+    )
+    n_dark: int = option(int, 34000, "dark-matter particles of a live halo", low=100)
     t_end: float = t_end_option(1.0)
 
 
@@ -84,7 +96,9 @@ SHARED_DEFAULTS = {
     "kernel": "cubic",
     "alpha": 1.0,
     "alpha_u": 0.0,
-    "sound_speed": 10.0 * KM_S_CM_S / GALACTIC.velocity_cm_s,
+    # 30 km/s: Toomre's Q of the gas disk is at least 1.75 (at R = 3.5 kpc); at 10 km/s
+    # it is 0.58 there and the disk fragments into clumps (docs/validation.md).
+    "sound_speed": 30.0 * KM_S_CM_S / GALACTIC.velocity_cm_s,
     "eta": GALACTIC.diffusivity_to_code(ETA_CM2_S),
     "n_outputs": 20,
     # As in the rotating disk: without the gauge cleaning of Eq. 6 and in the Galilean
@@ -126,6 +140,10 @@ def igm_particles(density: float, particle_mass: float, rng):
 
 
 def disk_diagnostics(b0: float, halo, gravity):
+    """The disk's field diagnostics and E_grav: the potential energy of the gas and the
+    collisionless particles in the static halo (``halo``, or None with a live one) and
+    in their own gravity (sum m Phi / 2)."""
+
     def diagnostics(state) -> dict[str, float]:
         x = np.asarray(state.position, dtype=np.float64)
         b = np.asarray(state.magnetic_field, dtype=np.float64)
@@ -138,10 +156,15 @@ def disk_diagnostics(b0: float, halo, gravity):
             k: float(np.sum(w * np.abs(c)) / b0) for k, c in zip(names, comps, strict=True)
         }
         row["disk_mean_B"] = float(np.sum(w * np.linalg.norm(b[disk], axis=1)) / b0)
-        # gravitational energy: the gas in the halo, sum m Phi, and its own, sum m Phi / 2
-        phi_gas = np.asarray(gravity(state.position, state.mass)[1], dtype=np.float64)
-        phi_halo = np.asarray(halo.potential(state.position), dtype=np.float64)
-        row["E_grav"] = float(np.sum(m * (phi_halo + 0.5 * phi_gas)))
+        position, mass = state.position, state.mass
+        if state.collisionless is not None:
+            position = jnp.concatenate([position, state.collisionless.position])
+            mass = jnp.concatenate([mass, state.collisionless.mass])
+        m_all = np.asarray(mass, dtype=np.float64)
+        phi = 0.5 * np.asarray(gravity(position, mass)[1], dtype=np.float64)
+        if halo is not None:
+            phi = phi + np.asarray(halo.potential(position), dtype=np.float64)
+        row["E_grav"] = float(np.sum(m_all * phi))
         return row
 
     return diagnostics
@@ -196,8 +219,28 @@ def relax(setup: Setup) -> Setup:
         time=zero,
         step=jnp.zeros_like(s.step),
         dt=zero,
+        collisionless=s.collisionless,
     )
     return dataclasses.replace(setup, state=state)
+
+
+def live_halo(options, first_id: int) -> Collisionless:
+    """The dark matter as particles: ``n_dark`` from galpy's isotropic Hernquist
+    distribution function (:func:`~jaxspmhd.problems.halo.hernquist_halo`), untruncated,
+    each of mass HALO_MASS / n_dark, at rest on average about the origin."""
+    n_dark = int(options["n_dark"])
+    x, v, m = hernquist_halo(
+        n_dark, HALO_MASS, HALO_SCALE, G, seed=int(options["random_seed"]) + 1
+    )
+    dtype = options["dtype"]
+    arr = lambda a: jnp.asarray(np.asarray(a, dtype=np.float64), dtype=dtype)  # noqa: E731
+    return Collisionless(
+        position=arr(x),
+        velocity=arr(v),
+        mass=arr(m),
+        acceleration=jnp.zeros((len(m), 3), dtype=dtype),
+        particle_id=jnp.arange(first_id, first_id + len(m), dtype=jnp.int32),
+    )
 
 
 def build(options) -> Setup:
@@ -208,8 +251,11 @@ def build(options) -> Setup:
     igm = igm_particles(float(options["igm_density"]), m, rng)
     x = np.concatenate([disk, igm])
     mass = np.full(len(x), m)
-    halo = HernquistHalo(HALO_MASS, HALO_SCALE, G)
+    # the static halo softened with the particles' softening, as a live one would be
+    halo = HernquistHalo(HALO_MASS, HALO_SCALE, G, softening=float(options["softening"]))
     gravity = DirectGravity(float(options["softening"]), G)
+    # The rotation from the smooth halo's field (also with a live halo, whose sampled
+    # field is this one's plus Poisson noise) and the gas's own gravity.
     acc = np.asarray(halo(jnp.asarray(x))) + np.asarray(
         gravity(jnp.asarray(x), jnp.asarray(mass))[0]
     )
@@ -223,11 +269,12 @@ def build(options) -> Setup:
     v[:, 1] = np.where(on_disk, v_phi * x[:, 0] / safe, 0.0)
     margin = 2.0 * BOX_HALF
     box = Box(lower=(-margin,) * 3, size=(2 * margin,) * 3, periodic=(False, False, False))
+    live = options["halo"] == "live"
     config = make_config(
         options,
         box=box,
         eos="isothermal",
-        external_acceleration=halo,
+        external_acceleration=None if live else halo,
         self_gravity=gravity,
         lorentz_force=bool(options["lorentz"]),
     )
@@ -244,6 +291,8 @@ def build(options) -> Setup:
         dtype=options["dtype"],
         alpha=float(options["alpha"]),
     )
+    if live:
+        state = state.replace(collisionless=live_halo(options, len(x)))
     b0 = GALACTIC.gauss_to_code(B_RING_GAUSS)
     inner, outer = float(options["ring_inner"]), float(options["ring_outer"])
     return make_setup(
@@ -252,14 +301,14 @@ def build(options) -> Setup:
         options,
         vector_potential=lambda p: ring_potential(p, b0, inner, outer),
         magnetic_field=lambda p: ring_field(p, b0, inner, outer),
-        extra_diagnostics=disk_diagnostics(b0, halo, gravity),
+        extra_diagnostics=disk_diagnostics(b0, None if live else halo, gravity),
         units=GALACTIC,
     )
 
 
 PROBLEM = Problem(
     "galaxy",
-    "isolated gas disk in a static Hernquist halo, B_phi ring (paper Sect. 4.1, reduced)",
+    "isolated gas disk in a Hernquist halo, B_phi ring (paper Sect. 4.1, reduced)",
     GalaxyOptions,
     build,
     SHARED_DEFAULTS,

@@ -62,4 +62,13 @@ def setup_from_snapshot(path, **overrides: Any) -> tuple[Setup, State, int]:
             f"snapshot {path}: {state.n_particles} particles, but its parameters build "
             f"{setup.state.n_particles}"
         )
+
+    def dark_count(s: State) -> int:
+        return 0 if s.collisionless is None else s.collisionless.n_particles
+
+    if dark_count(state) != dark_count(setup.state):
+        raise InputError(
+            f"snapshot {path}: {dark_count(state)} collisionless particles, but its "
+            f"parameters build {dark_count(setup.state)}"
+        )
     return setup, state, snapshot_index(path, meta["header"])

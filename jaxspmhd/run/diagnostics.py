@@ -14,11 +14,22 @@ def global_diagnostics(state: State, scheme=None) -> dict[str, float]:
     otherwise), E_tot their sum, mean |B| (mass weighted), h |div B| / |B| (mean and
     max), momenta sum m v and sum m x cross v.
 
+    Collisionless particles, where the state has them, count in E_kin and in both
+    momenta (the conserved totals are those of all particles); the field terms are the
+    gas's.
+
     Computed in float64 on the host, so the sums add no round-off of their own.
     """
     m = np.asarray(state.mass, dtype=np.float64)
     v = np.asarray(state.velocity, dtype=np.float64)
     x = np.asarray(state.position, dtype=np.float64)
+    if state.collisionless is not None:
+        dark = state.collisionless
+        m_all = np.concatenate([m, np.asarray(dark.mass, dtype=np.float64)])
+        v_all = np.concatenate([v, np.asarray(dark.velocity, dtype=np.float64)])
+        x_all = np.concatenate([x, np.asarray(dark.position, dtype=np.float64)])
+    else:
+        m_all, v_all, x_all = m, v, x
     u = np.asarray(state.internal_energy, dtype=np.float64)
     rho = np.asarray(state.density, dtype=np.float64)
     b = np.asarray(state.magnetic_field, dtype=np.float64)
@@ -27,10 +38,10 @@ def global_diagnostics(state: State, scheme=None) -> dict[str, float]:
     h = np.asarray(state.smoothing_length, dtype=np.float64)
     div = np.abs(np.asarray(state.magnetic_divergence, dtype=np.float64))
     err = np.where(b_abs > 0, h * div / np.where(b_abs > 0, b_abs, 1.0), 0.0)
-    e_kin = 0.5 * float(np.sum(m * np.sum(v * v, axis=1)))
+    e_kin = 0.5 * float(np.sum(m_all * np.sum(v_all * v_all, axis=1)))
     e_therm = float(np.sum(m * u))
-    p = np.sum(m[:, None] * v, axis=0)
-    ang = np.sum(m[:, None] * np.cross(x, v), axis=0)
+    p = np.sum(m_all[:, None] * v_all, axis=0)
+    ang = np.sum(m_all[:, None] * np.cross(x_all, v_all), axis=0)
     e_clean = 0.0 if scheme is None else scheme.cleaning_energy(state)
     return {
         "t": float(state.time),

@@ -20,7 +20,7 @@ import numpy as np
 
 from jaxspmhd._version import __version__
 from jaxspmhd.core.errors import InputError
-from jaxspmhd.core.state import Config, State
+from jaxspmhd.core.state import Collisionless, Config, State
 
 # Unit exponents (mass, length, time, current, temperature) of each field; mu0 = 1.
 UNIT_EXPONENTS = {
@@ -65,6 +65,14 @@ STATE_DATASETS = {
     "cleaning_rate": "CleaningScalarRates",
     "magnetic_field": "MagneticFluxDensities",
     "magnetic_divergence": "MagneticDivergences",
+}
+# collisionless field -> PartType1 dataset
+COLLISIONLESS_DATASETS = {
+    "position": "Coordinates",
+    "velocity": "Velocities",
+    "mass": "Masses",
+    "particle_id": "ParticleIDs",
+    "acceleration": "Accelerations",
 }
 MAGNETIC_FIELDS = (
     "magnetic",
@@ -130,10 +138,12 @@ def write_snapshot(
     units = {**DEFAULT_UNITS, **(units or {})}
     unit_values = [units[k] for k in ("mass", "length", "time", "current", "temperature")]
     n = state.n_particles
+    dark = state.collisionless
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         header = f.create_group("Header")
-        counts = np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64)
+        n_dark = 0 if dark is None else dark.n_particles
+        counts = np.array([n, n_dark, 0, 0, 0, 0, 0], dtype=np.uint64)
         header.attrs.update(
             {
                 "Time": np.array([float(state.time)]),
@@ -191,16 +201,28 @@ def write_snapshot(
         fields["ParticleIDs"] = fields["ParticleIDs"].astype(np.uint64)
         fields["Pressures"] = np.asarray(pressure)
         fields.update(extra or {})
-        for name, data in fields.items():
-            dset = part.create_dataset(name, data=data)
-            exps = UNIT_EXPONENTS.get(name, (0, 0, 0, 0, 0))
-            for sym, e in zip(("U_M", "U_L", "U_t", "U_I", "U_T"), exps, strict=True):
-                dset.attrs[f"{sym} exponent"] = np.array([float(e)])
-            dset.attrs["a-scale exponent"] = np.array([0.0])
-            dset.attrs["h-scale exponent"] = np.array([0.0])
-            factor = float(np.prod([u**e for u, e in zip(unit_values, exps, strict=True)]))
-            dset.attrs[CGS_FACTOR] = np.array([factor])
+        _write_datasets(part, fields, unit_values)
+        if dark is not None:
+            dark_fields = {
+                name: np.asarray(getattr(dark, key))
+                for key, name in COLLISIONLESS_DATASETS.items()
+            }
+            dark_fields["ParticleIDs"] = dark_fields["ParticleIDs"].astype(np.uint64)
+            _write_datasets(f.create_group("PartType1"), dark_fields, unit_values)
     return path
+
+
+def _write_datasets(group, fields: dict[str, np.ndarray], unit_values) -> None:
+    """The datasets of one particle group, each with SWIFT's unit attributes."""
+    for name, data in fields.items():
+        dset = group.create_dataset(name, data=data)
+        exps = UNIT_EXPONENTS.get(name, (0, 0, 0, 0, 0))
+        for sym, e in zip(("U_M", "U_L", "U_t", "U_I", "U_T"), exps, strict=True):
+            dset.attrs[f"{sym} exponent"] = np.array([float(e)])
+        dset.attrs["a-scale exponent"] = np.array([0.0])
+        dset.attrs["h-scale exponent"] = np.array([0.0])
+        factor = float(np.prod([u**e for u, e in zip(unit_values, exps, strict=True)]))
+        dset.attrs[CGS_FACTOR] = np.array([factor])
 
 
 REQUIRED_DATASETS = tuple(
@@ -252,6 +274,11 @@ def read_snapshot(path) -> tuple[State, dict[str, Any]]:
                     path, f"missing dataset(s) PartType0/{', '.join(missing)}"
                 )
             data = {name: part[name][()] for name in part}
+            dark_data = (
+                {name: f["PartType1"][name][()] for name in f["PartType1"]}
+                if "PartType1" in f
+                else None
+            )
             meta = {
                 "header": header,
                 "hydro_scheme": dict(f["HydroScheme"].attrs),
@@ -281,8 +308,12 @@ def read_snapshot(path) -> tuple[State, dict[str, Any]]:
                 path, f"PartType0/{name} has shape {arr.shape}, expected {shape}"
             )
         values[key] = jnp.asarray(arr.astype(np.int32) if key == "particle_id" else arr)
+    dark = None
+    if dark_data is not None:
+        dark = _read_collisionless(path, dark_data, header)
     state = State(
         **values,
+        collisionless=dark,
         time=jnp.asarray(np.ravel(header["Time"])[0], dtype=dtype),
         step=jnp.asarray(int(np.ravel(header["Step"])[0]), dtype=jnp.int32),
         dt=jnp.asarray(np.ravel(header["NextTimestep"])[0], dtype=dtype),
@@ -293,6 +324,24 @@ def read_snapshot(path) -> tuple[State, dict[str, Any]]:
 
 
 _VECTOR_MAGNETIC = ("magnetic", "magnetic_rate", "magnetic_field")
+
+
+def _read_collisionless(path, data: dict[str, np.ndarray], header) -> Collisionless:
+    """The PartType1 group as :class:`Collisionless`, each dataset checked."""
+    counts = np.ravel(header["NumPart_ThisFile"])
+    n = int(counts[1]) if len(counts) > 1 else 0
+    values = {}
+    for key, name in COLLISIONLESS_DATASETS.items():
+        if name not in data:
+            raise _snapshot_error(path, f"missing dataset PartType1/{name}")
+        shape = (n,) if key in ("mass", "particle_id") else (n, 3)
+        arr = data[name]
+        if arr.shape != shape:
+            raise _snapshot_error(
+                path, f"PartType1/{name} has shape {arr.shape}, expected {shape}"
+            )
+        values[key] = jnp.asarray(arr.astype(np.int32) if key == "particle_id" else arr)
+    return Collisionless(**values)
 
 
 def text_attribute(value) -> str:
