@@ -178,3 +178,17 @@ def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypa
     a = np.linalg.norm(np.asarray(dark0.acceleration), axis=1)
     limit = float(setup.params.c_force) * np.min(np.sqrt(0.5 / a))
     assert float(start.dt) <= limit * (1 + 1e-12)
+
+
+def test_epicyclic_frequency_of_the_halo_alone_is_hernquists():
+    """Without the disk, kappa^2 = (G M / (R (R + a)^2)) (3 - 2 R / (R + a)), the
+    closed form for the Hernquist potential, to the central difference's 1e-7."""
+    r = np.array([0.5, 3.5, 10.0, 30.0])
+    a, gm = galaxy.HALO_SCALE, galaxy.G * galaxy.HALO_MASS
+    exact = np.sqrt(gm / (r * (r + a) ** 2) * (3 - 2 * r / (r + a)))
+    np.testing.assert_allclose(galaxy.epicyclic_frequency(r, disk_mass=0.0), exact, 1e-7)
+    # the default gas (30 km/s) is Toomre-stable everywhere, 10 km/s is not
+    radii = np.linspace(0.25, 19.9, 400)
+    km_s = galaxy.KM_S_CM_S / galaxy.GALACTIC.velocity_cm_s
+    assert galaxy.toomre_q(radii, 30 * km_s).min() > 1.5
+    assert galaxy.toomre_q(radii, 10 * km_s).min() < 0.6

@@ -88,6 +88,9 @@ class GalaxyOptions:
         choices=("static", "live"),
     )
     n_dark: int = option(int, 34000, "dark-matter particles of a live halo", low=100)
+    viscosity_switch: bool = option(
+        bool, True, "time-dependent viscosity switch (Morris & Monaghan 1997)"
+    )
     t_end: float = t_end_option(1.0)
 
 
@@ -196,6 +199,40 @@ def exact_surface_density(radius):
     return np.where(radius < DISK_RADIUS, central * np.exp(-radius / DISK_SCALE), 0.0)
 
 
+def circular_speed_squared(radius, disk_mass: float = DISK_MASS):
+    """v_c^2(R) in the mid-plane: the Hernquist halo's G M R / (R + a)^2 plus a razor-thin
+    exponential disk's (Freeman 1970), 4 pi G Sigma_0 R_d y^2 (I0 K0 - I1 K1)(y),
+    y = R / (2 R_d) (the disk's truncation at r0 left out)."""
+    from scipy.special import i0, i1, k0, k1
+
+    r = np.asarray(radius, dtype=np.float64)
+    enclosed = 1 - (1 + DISK_RADIUS / DISK_SCALE) * np.exp(-DISK_RADIUS / DISK_SCALE)
+    sigma0 = disk_mass / (2 * np.pi * DISK_SCALE**2 * enclosed)
+    y = r / (2 * DISK_SCALE)
+    disk = 4 * np.pi * G * sigma0 * DISK_SCALE * y**2 * (i0(y) * k0(y) - i1(y) * k1(y))
+    return G * HALO_MASS * r / (r + HALO_SCALE) ** 2 + disk
+
+
+def epicyclic_frequency(radius, disk_mass: float = DISK_MASS):
+    """kappa = sqrt(R d Omega^2 / dR + 4 Omega^2) of :func:`circular_speed_squared`, the
+    derivative by central differences (relative step 1e-4)."""
+    r = np.asarray(radius, dtype=np.float64)
+    step = 1e-4 * r
+
+    def omega2(x):
+        return circular_speed_squared(x, disk_mass) / x**2
+
+    slope = (omega2(r + step) - omega2(r - step)) / (2 * step)
+    return np.sqrt(r * slope + 4 * omega2(r))
+
+
+def toomre_q(radius, sound_speed):
+    """Toomre's Q = c_s kappa / (pi G Sigma) of the gas disk (thin-disk form), with the
+    set-up's Sigma(R); the disk is stable to axisymmetric collapse where Q > 1."""
+    r = np.asarray(radius, dtype=np.float64)
+    return sound_speed * epicyclic_frequency(r) / (np.pi * G * exact_surface_density(r))
+
+
 def relax(setup: Setup) -> Setup:
     """The paper's relaxation: the galaxy evolves ``relax`` Gyr with hydrodynamics and
     gravity and no field; the relaxed particles (positions, velocities, h) become the
@@ -277,6 +314,7 @@ def build(options) -> Setup:
         external_acceleration=None if live else halo,
         self_gravity=gravity,
         lorentz_force=bool(options["lorentz"]),
+        viscosity_switch=bool(options["viscosity_switch"]),
     )
     c_s = float(options["sound_speed"])
     # First guess of h from the set-up's density (the h solve refines it)
