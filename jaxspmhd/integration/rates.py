@@ -185,8 +185,8 @@ def timestep(params: Params, smoothing_length, signal_speed, acceleration):
 
 def collisionless_timestep(params: Params, softening, acceleration):
     """dt = C_force sqrt(epsilon / |a|) over the collisionless particles (the gravity-only
-    form of the force criterion, with the softening length for h, as Gadget-2's
-    Eq. 34)."""
+    form of the force criterion, with the softening length for h, as in GADGET-2,
+    Springel 2005)."""
     acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
     tiny = jnp.finfo(acc.dtype).tiny
     return params.c_force * jnp.min(jnp.sqrt(softening / jnp.maximum(acc, tiny)))
@@ -197,7 +197,12 @@ def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> S
     dark = state.collisionless
     if dark is not None:
         dark = dark.replace(acceleration=rates.collisionless_acceleration)
-        softening = config.self_gravity.softening
+        softening = getattr(config.self_gravity, "softening", None)
+        if softening is None:
+            raise ValueError(
+                "collisionless particles need Config.self_gravity, a solver with a "
+                "softening (their timestep is C_force sqrt(softening / |a|))"
+            )
         dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark.acceleration))
     return state.replace(
         density=rates.density,

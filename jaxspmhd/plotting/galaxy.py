@@ -83,7 +83,8 @@ def slices_figure(snapshot):
         uc, vc = 0.5 * (u[1:] + u[:-1]), 0.5 * (v[1:] + v[:-1])
         bu, bv = maps["bu"][::stride, ::stride], maps["bv"][::stride, ::stride]
         norm = np.hypot(bu, bv)
-        strong = norm > 0.05 * np.nanmax(norm)  # arrows only where there is a field
+        # arrows where there is a field (a growing core must not hide the disk's)
+        strong = norm > 0.01 * np.nanpercentile(norm, 90)
         with np.errstate(invalid="ignore", divide="ignore"):
             ax.quiver(
                 *np.meshgrid(uc[::stride], vc[::stride]),
@@ -98,8 +99,8 @@ def slices_figure(snapshot):
         ax.set_title(title)
     scheme = snapshot["parameters"].get("scheme", "")
     fig.suptitle(
-        f"Isolated galaxy ({scheme}), t = {snapshot['time']:.3f} Gyr: gas density, "
-        "arrows the field direction"
+        f"Isolated galaxy ({scheme}), t = {snapshot['time']:.3f} Gyr\n"
+        "gas density; arrows: the field's direction"
     )
     return fig
 
