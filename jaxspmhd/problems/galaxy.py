@@ -206,8 +206,7 @@ def circular_speed_squared(radius, disk_mass: float = DISK_MASS):
     from scipy.special import i0, i1, k0, k1
 
     r = np.asarray(radius, dtype=np.float64)
-    enclosed = 1 - (1 + DISK_RADIUS / DISK_SCALE) * np.exp(-DISK_RADIUS / DISK_SCALE)
-    sigma0 = disk_mass / (2 * np.pi * DISK_SCALE**2 * enclosed)
+    sigma0 = exact_surface_density(0.0) * disk_mass / DISK_MASS
     y = r / (2 * DISK_SCALE)
     disk = 4 * np.pi * G * sigma0 * DISK_SCALE * y**2 * (i0(y) * k0(y) - i1(y) * k1(y))
     return G * HALO_MASS * r / (r + HALO_SCALE) ** 2 + disk
