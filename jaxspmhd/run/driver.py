@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxspmhd.core.parameters import check_params
-from jaxspmhd.core.state import Collisionless, State
+from jaxspmhd.core.state import State
 from jaxspmhd.core.validation import SimulationError, check_scheme, check_state
 from jaxspmhd.integration import (
     LIST_INVALID,
@@ -69,20 +69,15 @@ def _own(state: State) -> State:
 def _non_finite_fields(state: State) -> list[tuple[str, int, int]]:
     """(field, first particle, number of particles) for every non-finite field."""
     found = []
-    groups = [("", state)]
-    if state.collisionless is not None:
-        groups.append(("collisionless.", state.collisionless))
-    for prefix, group in groups:
-        for field in dataclasses.fields(group):
-            value = getattr(group, field.name)
-            if value is None or isinstance(value, Collisionless):
-                continue
-            value = np.asarray(value)
-            if value.ndim == 0 or not np.issubdtype(value.dtype, np.floating):
-                continue
-            bad = ~np.isfinite(value.reshape(value.shape[0], -1)).all(axis=1)
-            if bad.any():
-                found.append((prefix + field.name, int(np.argmax(bad)), int(bad.sum())))
+    # every array of the state, collisionless particles included ("collisionless.mass")
+    for path, leaf in jax.tree_util.tree_flatten_with_path(state)[0]:
+        value = np.asarray(leaf)
+        if value.ndim == 0 or not np.issubdtype(value.dtype, np.floating):
+            continue
+        bad = ~np.isfinite(value.reshape(value.shape[0], -1)).all(axis=1)
+        if bad.any():
+            name = ".".join(key.name for key in path)
+            found.append((name, int(np.argmax(bad)), int(bad.sum())))
     return found
 
 
