@@ -81,6 +81,16 @@ class State:
     def n_particles(self) -> int:
         return self.position.shape[0]
 
+    def all_particles(self, *names: str) -> tuple[jax.Array, ...]:
+        """The fields ``names`` (shared by gas and collisionless particles: position,
+        velocity, mass, acceleration) of all particles, the gas first."""
+        if self.collisionless is None:
+            return tuple(getattr(self, name) for name in names)
+        return tuple(
+            jnp.concatenate([getattr(self, name), getattr(self.collisionless, name)])
+            for name in names
+        )
+
     def replace(self, **changes) -> State:
         return dataclasses.replace(self, **changes)
 

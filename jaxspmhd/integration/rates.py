@@ -72,14 +72,10 @@ def gravity(config: Config, params: Params, state: State, time):
         if dark is not None:
             dark_acc = config.external_acceleration(dark.position, time, params)
     if config.self_gravity is not None:
-        if dark is None:
-            own = config.self_gravity(state.position, state.mass)[0]
-        else:
-            both = config.self_gravity(
-                jnp.concatenate([state.position, dark.position]),
-                jnp.concatenate([state.mass, dark.mass]),
-            )[0]
-            own, dark_own = both[: state.n_particles], both[state.n_particles :]
+        both = config.self_gravity(*state.all_particles("position", "mass"))[0]
+        own = both[: state.n_particles]
+        if dark is not None:
+            dark_own = both[state.n_particles :]
             dark_acc = dark_own if dark_acc is None else dark_acc + dark_own
         gas = own if gas is None else gas + own
     if dark is not None and dark_acc is None:

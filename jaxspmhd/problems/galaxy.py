@@ -159,10 +159,7 @@ def disk_diagnostics(b0: float, halo, gravity):
             k: float(np.sum(w * np.abs(c)) / b0) for k, c in zip(names, comps, strict=True)
         }
         row["disk_mean_B"] = float(np.sum(w * np.linalg.norm(b[disk], axis=1)) / b0)
-        position, mass = state.position, state.mass
-        if state.collisionless is not None:
-            position = jnp.concatenate([position, state.collisionless.position])
-            mass = jnp.concatenate([mass, state.collisionless.mass])
+        position, mass = state.all_particles("position", "mass")
         m_all = np.asarray(mass, dtype=np.float64)
         phi = 0.5 * np.asarray(gravity(position, mass)[1], dtype=np.float64)
         if halo is not None:

@@ -21,15 +21,10 @@ def global_diagnostics(state: State, scheme=None) -> dict[str, float]:
     Computed in float64 on the host, so the sums add no round-off of their own.
     """
     m = np.asarray(state.mass, dtype=np.float64)
-    v = np.asarray(state.velocity, dtype=np.float64)
-    x = np.asarray(state.position, dtype=np.float64)
-    if state.collisionless is not None:
-        dark = state.collisionless
-        m_all = np.concatenate([m, np.asarray(dark.mass, dtype=np.float64)])
-        v_all = np.concatenate([v, np.asarray(dark.velocity, dtype=np.float64)])
-        x_all = np.concatenate([x, np.asarray(dark.position, dtype=np.float64)])
-    else:
-        m_all, v_all, x_all = m, v, x
+    m_all, v_all, x_all = (
+        np.asarray(a, dtype=np.float64)
+        for a in state.all_particles("mass", "velocity", "position")
+    )
     u = np.asarray(state.internal_energy, dtype=np.float64)
     rho = np.asarray(state.density, dtype=np.float64)
     b = np.asarray(state.magnetic_field, dtype=np.float64)
