@@ -6,6 +6,11 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from jaxspmhd.cli import main  # noqa: E402
@@ -30,3 +35,19 @@ def _release_compiled_code():
     until XLA's compiler aborts late in the run."""
     yield
     jax.clear_caches()
+
+
+def hernquist_halo_in_child(n, mass, scale, g, seed=0, r_max=None):
+    """``jaxspmhd.problems.halo.hernquist_halo`` (galpy's sample) drawn in a child
+    process: galpy loads its own OpenMP and GSL libraries, which the long-lived test
+    process (numba, XLA) is kept free of. Same arguments and results."""
+    code = (
+        "import sys, numpy as np; from jaxspmhd.problems.halo import hernquist_halo; "
+        f"x, v, m = hernquist_halo({n}, {mass!r}, {scale!r}, {g!r}, seed={seed}, "
+        f"r_max={r_max!r}); np.savez(sys.argv[1], x=x, v=v, m=m)"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        out = f"{tmp}/halo.npz"
+        subprocess.run([sys.executable, "-c", code, out], check=True)
+        data = np.load(out)
+        return data["x"], data["v"], data["m"]

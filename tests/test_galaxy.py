@@ -8,12 +8,10 @@ ring on the relaxed particles and a restart does not repeat it; ``jaxspmhd plot`
 draws the galaxy's figures."""
 
 import dataclasses
-import subprocess
-import sys
-import tempfile
 
 import numpy as np
 import pytest
+from conftest import hernquist_halo_in_child
 
 from jaxspmhd import Run, build_setup
 from jaxspmhd.cli import main
@@ -118,27 +116,12 @@ def test_relaxation_seeds_the_ring_and_a_restart_does_not_repeat_it(
     assert all(p.stat().st_size > 20_000 for p in run_dir.glob("galaxy*.png"))
 
 
-def sampled_in_child(n, mass, scale, g, seed=0, r_max=None):
-    """galpy's halo sample drawn in a child process (as in test_halo), so this test
-    process does not load galpy's OpenMP and GSL libraries beside numba and XLA."""
-    code = (
-        "import sys, numpy as np; from jaxspmhd.problems.halo import hernquist_halo; "
-        f"x, v, m = hernquist_halo({n}, {mass!r}, {scale!r}, {g!r}, seed={seed}); "
-        "np.savez(sys.argv[1], x=x, v=v, m=m)"
-    )
-    with tempfile.TemporaryDirectory() as tmp:
-        out = f"{tmp}/halo.npz"
-        subprocess.run([sys.executable, "-c", code, out], check=True)
-        data = np.load(out)
-        return data["x"], data["v"], data["m"]
-
-
 def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypatch):
     """Gas and 800 dark-matter particles under their mutual direct-sum gravity,
     kinematic field, 10 steps in float64: the dark matter moves, the step obeys its
     gravity criterion, and the momentum and angular momentum of all particles
     together are kept to round-off (every force is pairwise and central)."""
-    monkeypatch.setattr(galaxy, "hernquist_halo", sampled_in_child)
+    monkeypatch.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
     setup = build_setup(
         "galaxy",
         n=200,

@@ -2,13 +2,11 @@
 own softened gravity: the equilibrium holds, angular momentum to round-off, energy to
 the leapfrog's error."""
 
-import subprocess
-import sys
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import hernquist_halo_in_child
 
 from jaxspmhd.core.units import GALACTIC
 from jaxspmhd.gravity import DirectGravity
@@ -17,25 +15,10 @@ from jaxspmhd.gravity.nbody import leapfrog
 MASS, SCALE, SOFTENING = 2.0e11, 10.0, 0.5  # Msun, kpc, kpc
 
 
-def sample_halo(n, tmp_path):
-    """The galpy sample, drawn in a child process: galpy loads its own OpenMP and GSL
-    libraries, which this long-lived test process (numba, XLA) is kept free of."""
-    out = tmp_path / "halo.npz"
-    code = (
-        "import sys, numpy as np; from jaxspmhd.problems.halo import hernquist_halo; "
-        f"x, v, m = hernquist_halo({n}, {MASS}, {SCALE}, "
-        f"{GALACTIC.gravitational_constant!r}, seed=1); "
-        "np.savez(sys.argv[1], x=x, v=v, m=m)"
-    )
-    subprocess.run([sys.executable, "-c", code, str(out)], check=True)
-    data = np.load(out)
-    return data["x"], data["v"], data["m"]
-
-
-def run_halo(n, tmp_path):
+def run_halo(n):
     """n particles for 1 Gyr (500 steps of 2 Myr) with direct-sum gravity."""
     g = GALACTIC.gravitational_constant
-    x, v, m = sample_halo(n, tmp_path)
+    x, v, m = hernquist_halo_in_child(n, MASS, SCALE, g, seed=1)
     solver = DirectGravity(SOFTENING, g, chunk=250)
     run = jax.jit(leapfrog, static_argnums=(0, 5))
     orbits = run(solver, jnp.asarray(x), jnp.asarray(v), jnp.asarray(m), 2e-3, 500)
@@ -43,8 +26,8 @@ def run_halo(n, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def halo_run(tmp_path_factory):
-    return run_halo(1000, tmp_path_factory.mktemp("halo"))
+def halo_run():
+    return run_halo(1000)
 
 
 def test_halo_sample_is_in_virial_equilibrium(halo_run):
@@ -72,10 +55,10 @@ def test_isolated_halo_conserves_energy_and_angular_momentum_over_1_gyr(halo_run
 
 
 @pytest.mark.slow
-def test_isolated_halo_keeps_its_mass_profile_over_1_gyr(tmp_path):
+def test_isolated_halo_keeps_its_mass_profile_over_1_gyr():
     """4000 particles: the quartile radii stay within 4% over 1 Gyr (with 1000 the
     median grows 10%: two-body relaxation and sampling noise, falling with N)."""
-    x, _, _, orbits = run_halo(4000, tmp_path)
+    x, _, _, orbits = run_halo(4000)
     before = np.percentile(np.linalg.norm(x, axis=1), [25, 50, 75])
     after = np.percentile(np.linalg.norm(np.asarray(orbits.position), axis=1), [25, 50, 75])
     print("quartile radii (kpc)", before.round(2), "->", after.round(2))
