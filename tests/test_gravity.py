@@ -15,6 +15,7 @@ from jaxspmhd.gravity import (
 )
 
 RMS_P3M = 6e-3  # measured 4.0e-3
+RMS_TREE = 5e-4  # theta = 0.6: measured 3.25e-4
 
 
 def test_softened_force_is_minus_the_potential_gradient_and_newtonian_outside():
@@ -92,7 +93,7 @@ def test_uniform_sphere_interior_field_is_linear():
     assert err.max() < 3e-3
 
 
-def gravitating_sphere_run(n_steps, n=400, seed=3):
+def gravitating_sphere_run(n_steps, n=400, seed=3, solver=None):
     """A self-gravitating gas sphere (G = M = 1, radius about 1, half virial thermal
     energy, so it contracts), open boundaries, float64, through the host driver."""
     from jaxspmhd import Box, Config, DirectGravity, Params, Run
@@ -106,7 +107,8 @@ def gravitating_sphere_run(n_steps, n=400, seed=3):
     w = float(potential_energy(jnp.asarray(x), jnp.asarray(m), eps))
     u = np.full(n, 0.25 * abs(w))  # E_therm = |W| / 4: half the virial value
     config = Config(
-        box=Box(periodic=(False, False, False)), self_gravity=DirectGravity(eps)
+        box=Box(periodic=(False, False, False)),
+        self_gravity=(solver or DirectGravity)(eps),
     )
     state = make_state(
         x, np.zeros_like(x), m, u, np.full(n, 1.2 * n ** (-1 / 3)), dtype="float64"
@@ -287,3 +289,97 @@ def test_gravity_inside_a_traced_run_is_differentiable():
     )
     assert int(rebuilds) >= 1
     np.testing.assert_allclose(grad, fd, rtol=1e-6)
+
+
+def hernquist_cloud(n=3000, seed=5):
+    from jaxspmhd.studies.gravity_solvers import hernquist_sample
+
+    x, m = hernquist_sample(n, seed=seed)
+    return jnp.asarray(x), jnp.asarray(m)
+
+
+def test_tree_matches_direct_summation():
+    """Barnes-Hut with quadrupoles (theta 0.6) against the direct sum on a Hernquist
+    halo of 3000 particles whose centre is inside the softening (eps = 0.05 against a
+    scale of 1): rms relative force error, the potential, and momentum only to the
+    multipole error (the tree's forces are not pairwise antisymmetric)."""
+    from jaxspmhd.gravity import TreeGravity
+
+    x, m = hernquist_cloud()
+    eps = 0.05
+    acc, phi = jax.jit(TreeGravity(eps, 2.0))(x, m)
+    exact, exact_phi = direct_gravity(x, m, eps, 2.0)
+    err = np.linalg.norm(np.asarray(acc - exact), axis=1) / np.linalg.norm(
+        np.asarray(exact), axis=1
+    )
+    rms = float(np.sqrt(np.mean(err**2)))
+    phi_err = float(np.max(np.abs(np.asarray(phi / exact_phi) - 1.0)))
+    total = np.abs(np.sum(np.asarray(m)[:, None] * np.asarray(acc), 0))
+    momentum = float(np.max(total / np.sum(np.asarray(m)[:, None] * np.abs(acc), 0)))
+    print(f"tree: rms {rms:.2e}, max {err.max():.2e}, Phi {phi_err:.2e}, p {momentum:.1e}")
+    assert rms < RMS_TREE
+    assert phi_err < 5e-4  # measured 3.0e-4
+    assert momentum < 2e-4  # measured 1.1e-4
+
+
+def test_tree_gradients_match_finite_differences():
+    """grad and jvp through the tree (moments and interactions are differentiable, its
+    structure piecewise constant) against central differences, in positions (10
+    interior particles moved, so no cell boundary or box edge is crossed) and masses."""
+    from jaxspmhd.gravity import TreeGravity
+
+    x, m = hernquist_cloud(1500)
+    tree = TreeGravity(0.05)
+    rng = np.random.default_rng(0)
+    w = jnp.asarray(rng.normal(size=x.shape))
+
+    def objective(p, mass):
+        acc, phi = tree(p, mass)
+        return jnp.sum(acc * w) + jnp.sum(phi * mass)
+
+    grad_x, grad_m = jax.grad(objective, argnums=(0, 1))(x, m)
+    moved = np.argsort(np.linalg.norm(np.asarray(x), axis=1))[100:110]
+    d = np.zeros(x.shape)
+    d[moved] = rng.normal(size=(10, 3))
+    d = jnp.asarray(d)
+    step = 1e-6
+    fd = (objective(x + step * d, m) - objective(x - step * d, m)) / (2 * step)
+    _, jvp = jax.jvp(lambda p: objective(p, m), (x,), (d,))
+    np.testing.assert_allclose(float(jnp.sum(grad_x * d)), float(fd), rtol=1e-6)
+    np.testing.assert_allclose(float(jvp), float(jnp.sum(grad_x * d)), rtol=1e-12)
+    dm = jnp.asarray(rng.normal(size=m.shape)) * float(m[0])
+    fd_m = (objective(x, m + step * dm) - objective(x, m - step * dm)) / (2 * step)
+    np.testing.assert_allclose(float(jnp.sum(grad_m * dm)), float(fd_m), rtol=1e-6)
+
+
+def test_tree_overflow_is_non_finite_and_batches_under_vmap():
+    """Lists too short for the walk give non-finite accelerations (a run stops on them,
+    never uses a truncated force); under vmap over the masses' scale the force scales."""
+    from jaxspmhd.gravity import TreeGravity
+
+    x, m = hernquist_cloud(600)
+    acc, _ = TreeGravity(0.05, far_capacity=8, near_capacity=8)(x, m)
+    assert not np.isfinite(np.asarray(acc)).any()
+    tree = TreeGravity(0.05)
+    both = jax.vmap(lambda s: tree(x, m * s)[0])(jnp.array([1.0, 3.0]))
+    np.testing.assert_allclose(both[1], 3.0 * both[0], rtol=1e-12)
+    np.testing.assert_allclose(both[0], tree(x, m)[0], rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_self_gravitating_sphere_with_the_tree_conserves_energy():
+    """The same contracting sphere as above under the tree in the step: E_kin + E_therm
+    + W (W from the direct sum) kept near the direct-sum run's value, momentum to the
+    tree's multipole error."""
+    from jaxspmhd.gravity import TreeGravity
+
+    start, end, eps = gravitating_sphere_run(60, solver=TreeGravity)
+    m = np.asarray(end.mass)[:, None]
+    p = np.sum(m * np.asarray(end.velocity), axis=0)
+    e0, e1 = total_energy(start, eps), total_energy(end, eps)
+    drift = (sum(e1) - sum(e0)) / abs(e0[2])
+    momentum = np.max(np.abs(p)) / np.sum(m * np.abs(np.asarray(end.velocity)))
+    print(f"tree in the step: (E_tot change)/|W| {drift:.2e}, momentum {momentum:.1e}")
+    assert e0[2] - e1[2] > 0.05 * abs(e0[2])
+    assert abs(drift) < 5e-4
+    assert momentum < 5e-4  # measured 2.9e-4

@@ -7,6 +7,8 @@
   the reference every faster solver is measured against, and the solver for small N;
 - :mod:`~jaxspmhd.gravity.mesh`: particle-particle particle-mesh (P3M) gravity with
   isolated boundaries;
+- :mod:`~jaxspmhd.gravity.tree`: a Barnes-Hut tree with quadrupoles and group walks
+  under ``jit`` (O(N log N); the solver for large N);
 - :mod:`~jaxspmhd.gravity.halo`: a static Hernquist halo (an external acceleration);
 - :mod:`~jaxspmhd.gravity.solvers`: the solvers as the static objects a run's
   ``Config.self_gravity`` holds.
@@ -19,12 +21,13 @@ from jaxspmhd.gravity.softening import (
     softened_force_factor,
     softened_potential,
 )
-from jaxspmhd.gravity.solvers import DirectGravity
+from jaxspmhd.gravity.solvers import DirectGravity, TreeGravity
 
 __all__ = [
     "DirectGravity",
     "HernquistHalo",
     "SUPPORT_PER_EPSILON",
+    "TreeGravity",
     "direct_gravity",
     "potential_energy",
     "softened_force_factor",

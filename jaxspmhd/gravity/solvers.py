@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from jaxspmhd.gravity.direct import DEFAULT_CHUNK, direct_gravity
+from jaxspmhd.gravity.tree import tree_gravity
 
 
 @dataclass(frozen=True)
@@ -30,4 +31,42 @@ class DirectGravity:
     def __call__(self, position, mass):
         return direct_gravity(
             position, mass, self.softening, self.gravitational_constant, chunk=self.chunk
+        )
+
+
+@dataclass(frozen=True)
+class TreeGravity:
+    """Barnes-Hut tree with quadrupoles and group walks
+    (:func:`~jaxspmhd.gravity.tree.tree_gravity`), O(N log N): opening angle ``theta``,
+    ``leaf_size`` particles per leaf, targets walked in groups of ``group_size``, and
+    per-group list capacities. A group whose lists overflow gets non-finite
+    accelerations, so a run stops on it; raise the capacities then."""
+
+    softening: float
+    gravitational_constant: float = 1.0
+    theta: float = 0.6
+    leaf_size: int = 8
+    group_size: int = 32
+    far_capacity: int = 4096
+    near_capacity: int = 8192
+
+    def __post_init__(self):
+        DirectGravity(self.softening, self.gravitational_constant)
+        if not 0 < self.theta < 1:
+            raise ValueError(f"theta must be in (0, 1), got {self.theta}")
+        for name in ("leaf_size", "group_size", "far_capacity", "near_capacity"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+    def __call__(self, position, mass):
+        return tree_gravity(
+            position,
+            mass,
+            self.softening,
+            self.gravitational_constant,
+            theta=self.theta,
+            leaf_size=self.leaf_size,
+            group_size=self.group_size,
+            far_capacity=self.far_capacity,
+            near_capacity=self.near_capacity,
         )

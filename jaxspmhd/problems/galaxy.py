@@ -38,7 +38,7 @@ from jaxspmhd.core.box import Box
 from jaxspmhd.core.options import option
 from jaxspmhd.core.state import Collisionless
 from jaxspmhd.core.units import GALACTIC, KM_S_CM_S
-from jaxspmhd.gravity import DirectGravity, HernquistHalo
+from jaxspmhd.gravity import DirectGravity, HernquistHalo, TreeGravity
 from jaxspmhd.problems.base import (
     Problem,
     Setup,
@@ -88,6 +88,12 @@ class GalaxyOptions:
         choices=("static", "live"),
     )
     n_dark: int = option(int, 34000, "dark-matter particles of a live halo", low=100)
+    gravity: str = option(
+        str,
+        "auto",
+        "self-gravity solver (auto: the tree from 10^4 particles on)",
+        choices=("auto", "direct", "tree"),
+    )
     viscosity_switch: bool = option(
         bool, True, "time-dependent viscosity switch (Morris & Monaghan 1997)"
     )
@@ -140,6 +146,18 @@ def igm_particles(density: float, particle_mass: float, rng):
     x = rng.uniform(-BOX_HALF, BOX_HALF, (count, 3))
     outside = (np.hypot(x[:, 0], x[:, 1]) > DISK_RADIUS) | (np.abs(x[:, 2]) > 3.0)
     return x[outside]
+
+
+TREE_FROM = 10_000
+"""Particle count from which ``gravity=auto`` takes the tree: at 10^4 one tree
+evaluation is already faster than the direct sum (docs/validation.md)."""
+
+
+def gravity_solver(name: str, softening: float, count: int):
+    """The self-gravity solver of option ``gravity`` for ``count`` particles."""
+    if name == "tree" or (name == "auto" and count >= TREE_FROM):
+        return TreeGravity(softening, G)
+    return DirectGravity(softening, G)
 
 
 def disk_diagnostics(b0: float, halo, gravity):
@@ -286,7 +304,11 @@ def build(options) -> Setup:
     mass = np.full(len(x), m)
     # the static halo softened with the particles' softening, as a live one would be
     halo = HernquistHalo(HALO_MASS, HALO_SCALE, G, softening=float(options["softening"]))
-    gravity = DirectGravity(float(options["softening"]), G)
+    gravity = gravity_solver(
+        str(options["gravity"]),
+        float(options["softening"]),
+        len(x) + (int(options["n_dark"]) if options["halo"] == "live" else 0),
+    )
     # The rotation from the smooth halo's field (also with a live halo, whose sampled
     # field is this one's plus Poisson noise) and the gas's own gravity.
     acc = np.asarray(halo(jnp.asarray(x))) + np.asarray(

@@ -3,6 +3,7 @@ Hernquist (1990) halo: the rms relative acceleration error over up to ``--target
 particles, and the wall time of one evaluation after compilation.
 
 Solvers: ``direct`` (:func:`jaxspmhd.gravity.direct_gravity`, the reference),
+``tree`` (:class:`jaxspmhd.gravity.TreeGravity`, ``--theta``),
 ``jaxfmm`` (the jaxFMM package's kernel-independent FMM, ``jaxfmm.kifmm``, Newtonian
 1/r) and ``p3m`` (:mod:`jaxspmhd.gravity.mesh` on a ``--cells``^3 mesh over the
 particles' bounding cube, r_s = 1.25 cells, the short-range pairs from scipy's cKDTree,
@@ -52,7 +53,12 @@ def _timed(fn, repeat: int = 2):
 
 
 def measure(
-    solver: str, n: int, targets: int = 2000, order: int = 3, cells: int = 64
+    solver: str,
+    n: int,
+    targets: int = 2000,
+    order: int = 3,
+    cells: int = 64,
+    theta: float = 0.6,
 ) -> dict:
     """One row: the solver's rms and max relative acceleration error over ``targets``
     particles against direct summation, and its evaluation time (s)."""
@@ -66,6 +72,14 @@ def measure(
         fn = jax.jit(lambda p: direct_gravity(p, m, eps)[0])
         acc, wall = _timed(lambda: fn(x), repeat=1)
         acc = acc[index]
+    elif solver == "tree":
+        from jaxspmhd.gravity import TreeGravity
+
+        tree = TreeGravity(eps, theta=theta)
+        fn = jax.jit(lambda p: tree(p, m)[0])
+        acc, wall = _timed(lambda: fn(x), repeat=1)
+        acc = acc[index]
+        row["theta"] = theta
     elif solver == "jaxfmm":
         try:
             from jaxfmm import kifmm
@@ -105,7 +119,9 @@ def measure(
         acc = acc[index]
         row.update(cells=cells, pairs=int(len(pairs)), r_split=r_split)
     else:
-        raise ValueError(f"solver must be 'direct', 'jaxfmm' or 'p3m', got {solver!r}")
+        raise ValueError(
+            f"solver must be 'direct', 'tree', 'jaxfmm' or 'p3m', got {solver!r}"
+        )
     err = np.linalg.norm(np.asarray(acc - reference), axis=1) / np.linalg.norm(
         np.asarray(reference), axis=1
     )
@@ -125,12 +141,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--targets", type=int, default=2000)
     parser.add_argument("--order", type=int, default=3, help="jaxfmm expansion order")
     parser.add_argument("--cells", type=int, default=64, help="p3m mesh cells per side")
+    parser.add_argument("--theta", type=float, default=0.6, help="tree opening angle")
     parser.add_argument("--float32", action="store_true", help="default: float64")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", not args.float32)
     for n in args.n:
         for solver in args.solver:
-            row = measure(solver, n, args.targets, args.order, args.cells)
+            row = measure(solver, n, args.targets, args.order, args.cells, args.theta)
             row["dtype"] = "float32" if args.float32 else "float64"
             print(json.dumps(row), flush=True)
 

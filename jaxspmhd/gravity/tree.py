@@ -1,0 +1,430 @@
+"""Barnes-Hut tree gravity with quadrupoles and group walks, under ``jit`` with fixed
+shapes (Barnes & Hut 1986; the group walk of Barnes 1990; GADGET-2's tree, Springel
+2005, Sect. 3.1).
+
+The octree is a linear (Morton-ordered) tree over the particles' bounding cube with
+``LEVELS`` = 10 levels below the root:
+
+1. particles are sorted by the Morton key of their level-10 cell (10 bits per axis);
+   a node of level l is a run of particles sharing the key's first 3 l bits, so every
+   node is a contiguous range [start, end) of the sorted particles;
+2. a node exists when its parent holds more than ``leaf_size`` particles; it is a leaf
+   when it holds at most ``leaf_size`` (or sits at level 10). Ordered by (start, level)
+   the nodes are in depth-first preorder, so the node after a subtree is the first
+   with start >= end (its skip pointer) and a walk needs no stack;
+3. each node carries its mass M, centre of mass and traceless quadrupole
+   Q_ij = sum m (3 y_i y_j - |y|^2 delta_ij), y = x - x_com, from per-level segment
+   sums about the cell centre (no cancellation of large moments in float32).
+
+Targets are walked in groups of ``group_size`` consecutive sorted particles. A node is
+accepted for a group when the distance d from its centre of mass to the group's
+bounding box obeys d > b_max / theta and d > b_max + h, with b_max the radius about the
+centre of mass that holds the node's cell and h = 2.8 epsilon the softening support:
+every pair it stands for is then Newtonian, and its field is the quadrupole expansion
+
+    Phi = -G [M / r + r.Q.r / (2 r^5)],
+    a = G [-M r / r^3 + Q r / r^5 - 5 (r.Q.r) r / (2 r^7)],     r = x - x_com.
+
+A leaf that is not accepted is summed particle by particle with the softened pair law
+of :mod:`jaxspmhd.gravity.softening`. The walk writes each group's accepted nodes and
+leaves into lists of static capacity (``far_capacity``, ``near_capacity``); a group
+whose list overflows gets non-finite accelerations, so a run stops on it rather than
+use a truncated force. The structure (sort, nodes, lists) is integer-valued and built
+under ``stop_gradient``; the moments and the interactions are differentiable in
+positions and masses, so ``grad`` and ``jvp`` pass through (the tree's decisions are
+piecewise constant). Forces are not pairwise antisymmetric: momentum is conserved only
+to the multipole error.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from jaxspmhd.gravity.softening import (
+    SUPPORT_PER_EPSILON,
+    softened_force_factor,
+    softened_potential,
+)
+
+LEVELS = 10
+"""Levels below the root; 3 x 10 Morton bits fit an int32 key, and the smallest cell is
+1/1024 of the bounding cube."""
+
+
+def _spread_bits(v):
+    """The 10 low bits of v moved to every third bit (bit k to bit 3 k)."""
+    v = v & 0x3FF
+    v = (v | (v << 16)) & 0x030000FF
+    v = (v | (v << 8)) & 0x0300F00F
+    v = (v | (v << 4)) & 0x030C30C3
+    return (v | (v << 2)) & 0x09249249
+
+
+def _quadrupole_field(r, mass, quad):
+    """Acceleration / G (..., 3) and potential / G (...) at separations ``r`` (..., 3)
+    from nodes of ``mass`` (...) and traceless quadrupole ``quad`` (..., 6: xx, yy, zz,
+    xy, xz, yz); the expansion of the module docstring."""
+    r2 = jnp.sum(r * r, axis=-1)
+    inv_r = lax.rsqrt(r2)
+    inv_r2 = inv_r * inv_r
+    inv_r3 = inv_r * inv_r2
+    inv_r5 = inv_r3 * inv_r2
+    qxx, qyy, qzz, qxy, qxz, qyz = (quad[..., k] for k in range(6))
+    x, y, z = r[..., 0], r[..., 1], r[..., 2]
+    qr = jnp.stack(
+        [
+            qxx * x + qxy * y + qxz * z,
+            qxy * x + qyy * y + qyz * z,
+            qxz * x + qyz * y + qzz * z,
+        ],
+        axis=-1,
+    )
+    rqr = jnp.sum(r * qr, axis=-1)
+    potential = -(mass * inv_r + 0.5 * rqr * inv_r5)
+    acc = (
+        -(mass * inv_r3)[..., None] * r
+        + inv_r5[..., None] * qr
+        - (2.5 * rqr * inv_r5 * inv_r2)[..., None] * r
+    )
+    return acc, potential
+
+
+def build_tree(position, mass, leaf_size: int, group_size: int):
+    """The linear octree of the module docstring: a dict of the sort ``order`` (N,),
+    sorted positions and masses, and per node (static capacity, real nodes first):
+    ``start``, ``end``, ``skip``, ``leaf``, ``mass``, ``com``, ``quad``, ``b_max``, and
+    ``n_nodes``."""
+    n = position.shape[0]
+    dtype = position.dtype
+    levels = LEVELS
+    fixed = lax.stop_gradient(position)
+    lo = jnp.min(fixed, axis=0)
+    size = jnp.max(jnp.max(fixed, axis=0) - lo) * (1.0 + 1e-5) + jnp.finfo(dtype).tiny
+    cells = 2**levels
+    q = jnp.clip(((fixed - lo) / size * cells).astype(jnp.int32), 0, cells - 1)
+    key = (
+        (_spread_bits(q[:, 0]) << 2) | (_spread_bits(q[:, 1]) << 1) | _spread_bits(q[:, 2])
+    )
+    order = jnp.argsort(key)
+    key, q = key[order], q[order]
+    x = position[order]
+    m = jnp.asarray(mass, dtype)[order]
+    index = jnp.arange(n)
+
+    starts, ends = [], []
+    for level in range(levels + 1):
+        prefix = key >> (3 * (levels - level))
+        starts.append(jnp.searchsorted(prefix, prefix, side="left"))
+        ends.append(jnp.searchsorted(prefix, prefix, side="right"))
+    start = jnp.stack(starts, axis=1)  # (N, L + 1): the block holding each particle
+    count = jnp.stack(ends, axis=1) - start
+    first = start == index[:, None]
+    parent_open = jnp.concatenate(
+        [jnp.ones((n, 1), bool), count[:, :-1] > leaf_size], axis=1
+    )
+    valid = (first & parent_open).ravel()  # (start, level) row-major: preorder
+    capacity = n + (levels + 1) * n // (leaf_size + 1) + 1
+    rank = jnp.cumsum(valid) - 1
+    n_nodes = (rank[-1] + 1).astype(jnp.int32)
+    flat = jnp.nonzero(valid, size=capacity, fill_value=valid.shape[0])[0]
+    real = flat < valid.shape[0]
+    flat = jnp.where(real, flat, 0)
+    node_start = jnp.where(real, flat // (levels + 1), n)
+    node_level = flat % (levels + 1)
+    node_end = jnp.where(real, node_start + count.ravel()[flat], n)
+    node_leaf = (node_end - node_start <= leaf_size) | (node_level == levels)
+    node_start, node_end = node_start.astype(jnp.int32), node_end.astype(jnp.int32)
+    skip = jnp.searchsorted(node_start, node_end, side="left").astype(jnp.int32)
+
+    # Target groups: runs of group_size particles cut from each particle's shallowest
+    # block of at most 4 group_size (its level-10 block where that one is larger), so
+    # groups are compact and nearly full.
+    small = count <= 4 * group_size
+    group_level = jnp.where(jnp.any(small, axis=1), jnp.argmax(small, axis=1), levels)
+    block = jnp.take_along_axis(start, group_level[:, None], axis=1)[:, 0]
+    opens = (index - block) % group_size == 0
+    group_capacity = 2 * n // group_size + 64
+    n_groups = jnp.sum(opens)
+    group_start = jnp.nonzero(opens, size=group_capacity, fill_value=n)[0]
+    group_start = group_start.astype(jnp.int32)
+    group_end = jnp.concatenate([group_start[1:], jnp.array([n], jnp.int32)])
+
+    # Moments about each particle's cell centre at every level, summed into its node.
+    moments = jnp.zeros((capacity, 10), dtype)
+    for level in range(levels + 1):
+        width = size / 2**level
+        centre = lo + ((q >> (levels - level)).astype(dtype) + 0.5) * width
+        y = x - lax.stop_gradient(centre)
+        row = jnp.concatenate(
+            [
+                m[:, None],
+                m[:, None] * y,
+                m[:, None] * y * y,
+                m[:, None] * y[:, [0, 0, 1]] * y[:, [1, 2, 2]],
+            ],
+            axis=1,
+        )
+        flat_of = start[:, level] * (levels + 1) + level
+        node_of = jnp.where(valid[flat_of], rank[flat_of], capacity)
+        moments = moments + jax.ops.segment_sum(row, node_of, num_segments=capacity)
+    node_mass = moments[:, 0]
+    safe_mass = jnp.where(node_mass > 0, node_mass, 1.0)
+    offset = moments[:, 1:4] / safe_mass[:, None]  # centre of mass - cell centre
+    second = moments[:, 4:10] - node_mass[:, None] * jnp.concatenate(
+        [offset * offset, offset[:, [0, 0, 1]] * offset[:, [1, 2, 2]]], axis=1
+    )
+    trace = jnp.sum(second[:, :3], axis=1, keepdims=True)
+    quad = jnp.concatenate([3.0 * second[:, :3] - trace, 3.0 * second[:, 3:]], axis=1)
+    width = size / 2.0**node_level
+    cell_centre = (
+        lo
+        + (
+            (q[node_start.clip(0, n - 1)] >> (levels - node_level)[:, None]).astype(dtype)
+            + 0.5
+        )
+        * width[:, None]
+    )
+    com = cell_centre + offset
+    b_max = lax.stop_gradient(
+        jnp.linalg.norm(offset, axis=1) + 0.5 * math.sqrt(3.0) * width
+    )
+    return dict(
+        order=order,
+        group_start=group_start,
+        group_end=group_end,
+        n_groups=n_groups,
+        position=x,
+        mass=m,
+        n_nodes=n_nodes,
+        start=node_start,
+        end=node_end,
+        skip=skip,
+        leaf=node_leaf,
+        node_mass=node_mass,
+        com=com,
+        quad=quad,
+        b_max=b_max,
+    )
+
+
+def walk_groups(
+    tree,
+    theta,
+    support,
+    leaf_size: int,
+    group_size: int,
+    far_capacity: int,
+    near_capacity: int,
+):
+    """Each group's accepted nodes and the particles of its opened leaves: far
+    (groups, far_capacity) and near (groups, near_capacity) indices with their counts
+    (groups,); a count above its capacity means the group's list overflowed.
+
+    All groups advance together, one node each per iteration, with their lists updated
+    by one scatter; the loop runs until every group has passed the last node (a vmapped
+    loop would select whole carried lists per iteration instead)."""
+    x = lax.stop_gradient(tree["position"])
+    n = x.shape[0]
+    members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
+    member = members < tree["group_end"][:, None]
+    members = jnp.where(member, members, n - 1)
+    lo = jnp.min(jnp.where(member[..., None], x[members], jnp.inf), axis=1)
+    hi = jnp.max(jnp.where(member[..., None], x[members], -jnp.inf), axis=1)
+    empty = ~member[:, 0]
+    centre = jnp.where(empty[:, None], 0.0, 0.5 * (lo + hi))
+    half = jnp.where(empty[:, None], 0.0, 0.5 * (hi - lo))
+    com = lax.stop_gradient(tree["com"])
+    b_max, start, end = tree["b_max"], tree["start"], tree["end"]
+    skip, leaf, n_nodes = tree["skip"], tree["leaf"], tree["n_nodes"]
+    groups = members.shape[0]
+    lane = jnp.arange(groups)
+
+    def body(carry):
+        i, off, n_far, n_near, far, near_s, near_e = carry
+        active = i < n_nodes
+        node = jnp.minimum(i, n_nodes - 1)
+        gap = jnp.maximum(jnp.abs(com[node] - centre) - half, 0.0)
+        d = jnp.sqrt(jnp.sum(gap * gap, axis=1))
+        accept = active & (d * theta > b_max[node]) & (d > b_max[node] + support)
+        is_leaf = leaf[node]
+        opened_leaf = active & ~accept & is_leaf
+        far = far.at[lane, jnp.where(accept, n_far, far_capacity)].set(node, mode="drop")
+        s = start[node] + off
+        e = jnp.minimum(end[node], s + leaf_size)
+        slot = jnp.where(opened_leaf, n_near, near_capacity)
+        near_s = near_s.at[lane, slot].set(s, mode="drop")
+        near_e = near_e.at[lane, slot].set(e, mode="drop")
+        leaf_done = e >= end[node]
+        next_i = jnp.where(
+            accept | (opened_leaf & leaf_done),
+            skip[node],
+            jnp.where(is_leaf, i, i + 1),
+        )
+        next_off = jnp.where(opened_leaf & ~leaf_done, off + leaf_size, 0)
+        return (
+            jnp.where(active, next_i, i),
+            next_off,
+            n_far + accept,
+            n_near + opened_leaf,
+            far,
+            near_s,
+            near_e,
+        )
+
+    zero = jnp.zeros(groups, jnp.int32)
+    init = (
+        jnp.where(empty, n_nodes, 0).astype(jnp.int32),
+        zero,
+        zero,
+        zero,
+        jnp.zeros((groups, far_capacity), jnp.int32),
+        jnp.zeros((groups, near_capacity), jnp.int32),
+        jnp.zeros((groups, near_capacity), jnp.int32),
+    )
+    out = lax.while_loop(lambda c: jnp.any(c[0] < n_nodes), body, init)
+    _, _, n_far, n_near, far, near_s, near_e = out
+
+    def particles(near_s, near_e, n_near):
+        """The opened leaves' ranges as one list of particles: slot j holds particle
+        j - (entries before its range) of the range whose cumulative length passes j."""
+        length = jnp.where(jnp.arange(near_capacity) < n_near, near_e - near_s, 0)
+        last = jnp.cumsum(length)
+        slot = jnp.arange(near_capacity)
+        r = jnp.minimum(jnp.searchsorted(last, slot, side="right"), near_capacity - 1)
+        source = near_s[r] + slot - (last[r] - length[r])
+        count = jnp.where(n_near > near_capacity, near_capacity + 1, last[-1])
+        return jnp.where(slot < last[-1], source, 0).astype(jnp.int32), count
+
+    near, n_source = jax.vmap(particles)(near_s, near_e, n_near)
+    return (far, near, n_far, n_source), (members, member)
+
+
+PAGE = 64
+"""Interactions per page: each group's lists are cut into pages of this many entries."""
+
+
+def _pages(count, capacity: int):
+    """Page table of lists with ``count`` (groups,) entries (capped at ``capacity``):
+    the total number of pages, and for every possible page its group and first entry."""
+    groups = count.shape[0]
+    per_group = -(-jnp.minimum(count, capacity) // PAGE)
+    last = jnp.cumsum(per_group)
+    slots = groups * (-(-capacity // PAGE))
+    page = jnp.arange(slots)
+    group = jnp.minimum(jnp.searchsorted(last, page, side="right"), groups - 1)
+    first = (page - (last[group] - per_group[group])) * PAGE
+    return last[-1], group.astype(jnp.int32), first.astype(jnp.int32)
+
+
+def evaluate_groups(tree, lists, groups, softening, batch: int):
+    """Accelerations / G (N, 3) and potentials / G (N,) from the walk's lists:
+    quadrupoles of the accepted nodes plus softened pairs with the opened leaves'
+    particles (the self pair left out); non-finite in groups whose lists overflowed.
+
+    The lists are evaluated a page (``PAGE`` entries) at a time, ``batch`` pages per
+    iteration of a loop of static length whose iterations past the last page are
+    skipped by ``lax.cond``: the work follows the lists' true lengths, not their
+    capacities, and the loop stays reverse-differentiable."""
+    far, near, n_far, n_near = lists
+    members, member = groups
+    x, m = tree["position"], tree["mass"]
+    n = x.shape[0]
+    count, size = members.shape
+    entry = jnp.arange(PAGE)
+
+    def far_page(g, first):
+        nodes = far[g, jnp.minimum(first + entry, far.shape[1] - 1)]
+        # Padding targets and entries get r = 1: a padding slot repeats a particle,
+        # which may be a one-particle node's centre of mass (r = 0).
+        use = member[g][:, None] & (first + entry < n_far[g])[None]
+        r = x[members[g]][:, None, :] - tree["com"][nodes][None]
+        r = jnp.where(use[..., None], r, 1.0)
+        acc, phi = _quadrupole_field(
+            r, tree["node_mass"][nodes][None], tree["quad"][nodes][None]
+        )
+        acc = jnp.sum(jnp.where(use[..., None], acc, 0.0), axis=1)
+        phi = jnp.sum(jnp.where(use, phi, 0.0), axis=1)
+        return jnp.concatenate([acc, phi[:, None]], axis=1)
+
+    def near_page(g, first):
+        source = near[g, jnp.minimum(first + entry, near.shape[1] - 1)]
+        use = first + entry < n_near[g]
+        ids = members[g]
+        dx = x[ids][:, None, :] - x[source][None]
+        pair = use[None] & member[g][:, None] & (ids[:, None] != source[None])
+        dist = jnp.sqrt(jnp.where(pair, jnp.sum(dx * dx, axis=-1), 1.0))
+        weight = jnp.where(pair, m[source][None], 0.0)
+        acc = -jnp.einsum("ts,tsk->tk", softened_force_factor(dist, softening) * weight, dx)
+        phi = jnp.sum(softened_potential(dist, softening) * weight, axis=1)
+        return jnp.concatenate([acc, phi[:, None]], axis=1)
+
+    def accumulate(total, page_fn, counts, capacity):
+        n_pages, group, first = _pages(counts, capacity)
+        steps = -(-group.shape[0] // batch)
+        pad = steps * batch - group.shape[0]
+        group = jnp.concatenate([group, jnp.zeros(pad, jnp.int32)]).reshape(steps, batch)
+        first = jnp.concatenate([first, jnp.zeros(pad, jnp.int32)]).reshape(steps, batch)
+
+        @jax.checkpoint
+        def pages(k):
+            live = k * batch + jnp.arange(batch) < n_pages
+            out = jax.vmap(page_fn)(group[k], first[k])
+            return jnp.where(live[:, None, None], out, 0.0)
+
+        def step(k, total):
+            # Recomputed in the backward pass: only k is kept per iteration.
+            out = lax.cond(
+                k * batch < n_pages,
+                pages,
+                lambda k: jnp.zeros((batch, size, 4), x.dtype),
+                k,
+            )
+            return total.at[group[k]].add(out)
+
+        return lax.fori_loop(0, steps, step, total)
+
+    total = jnp.zeros((count, size, 4), x.dtype)
+    total = accumulate(total, far_page, n_far, far.shape[1])
+    total = accumulate(total, near_page, n_near, near.shape[1])
+    overflow = (n_far > far.shape[1]) | (n_near > near.shape[1])
+    total = jnp.where(overflow[:, None, None], jnp.nan, total)
+    slot = jnp.where(member, members, n).ravel()
+    out = jnp.zeros((n, 4), x.dtype).at[slot].set(total.reshape(-1, 4), mode="drop")
+    bad = jnp.where(tree["n_groups"] > count, jnp.nan, 0.0)
+    return out[:, :3] + bad, out[:, 3] + bad
+
+
+def tree_gravity(
+    position,
+    mass,
+    softening,
+    gravitational_constant=1.0,
+    *,
+    theta: float = 0.6,
+    leaf_size: int = 8,
+    group_size: int = 32,
+    far_capacity: int = 4096,
+    near_capacity: int = 8192,
+    batch: int = 256,
+):
+    """Accelerations (N, 3) and potentials (N,) of every particle by the tree of the
+    module docstring, with one Plummer-equivalent ``softening``; same conventions as
+    :func:`~jaxspmhd.gravity.direct.direct_gravity` (self term left out of Phi)."""
+    position = jnp.asarray(position)
+    n = position.shape[0]
+    tree = build_tree(position, mass, leaf_size, group_size)
+    # No list can be longer than the nodes or the particles there are.
+    far_capacity = min(far_capacity, tree["start"].shape[0])
+    near_capacity = min(near_capacity, n)
+    support = SUPPORT_PER_EPSILON * softening
+    lists, groups = walk_groups(
+        tree, theta, support, leaf_size, group_size, far_capacity, near_capacity
+    )
+    acc, phi = evaluate_groups(tree, lists, groups, softening, batch)
+    g_const = jnp.asarray(gravitational_constant, position.dtype)
+    unsort = jnp.zeros(n, jnp.int32).at[tree["order"]].set(jnp.arange(n, dtype=jnp.int32))
+    return g_const * acc[unsort], g_const * phi[unsort]
