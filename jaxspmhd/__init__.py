@@ -35,7 +35,7 @@ from jaxspmhd.core.kernels import (  # noqa: E402
     get_kernel,
 )
 from jaxspmhd.core.state import Collisionless, Config, Params, State  # noqa: E402
-from jaxspmhd.gravity import DirectGravity, HernquistHalo  # noqa: E402
+from jaxspmhd.gravity import DirectGravity, HernquistHalo, TreeGravity  # noqa: E402
 from jaxspmhd.integration import (  # noqa: E402
     Capacities,
     RunFlags,
@@ -97,6 +97,7 @@ __all__ = [
     "Collisionless",
     "Status",
     "StepResult",
+    "TreeGravity",
     "VectorPotential",
     "WendlandC4",
     "__version__",

@@ -15,7 +15,7 @@ from jaxspmhd.gravity import (
 )
 
 RMS_P3M = 6e-3  # measured 4.0e-3
-RMS_TREE = 5e-4  # theta = 0.6: measured 3.25e-4
+RMS_TREE = 5e-4  # theta = 0.6: measured 3.09e-4
 
 
 def test_softened_force_is_minus_the_potential_gradient_and_newtonian_outside():
@@ -318,8 +318,8 @@ def test_tree_matches_direct_summation():
     momentum = float(np.max(total / np.sum(np.asarray(m)[:, None] * np.abs(acc), 0)))
     print(f"tree: rms {rms:.2e}, max {err.max():.2e}, Phi {phi_err:.2e}, p {momentum:.1e}")
     assert rms < RMS_TREE
-    assert phi_err < 5e-4  # measured 3.0e-4
-    assert momentum < 2e-4  # measured 1.1e-4
+    assert phi_err < 3e-4  # measured 1.86e-4
+    assert momentum < 1e-4  # measured 4.1e-5
 
 
 def test_tree_gradients_match_finite_differences():

@@ -15,11 +15,11 @@ from jaxspmhd.gravity.nbody import leapfrog
 MASS, SCALE, SOFTENING = 2.0e11, 10.0, 0.5  # Msun, kpc, kpc
 
 
-def run_halo(n):
-    """n particles for 1 Gyr (500 steps of 2 Myr) with direct-sum gravity."""
+def run_halo(n, solver=None):
+    """n particles for 1 Gyr (500 steps of 2 Myr), direct-sum gravity by default."""
     g = GALACTIC.gravitational_constant
     x, v, m = hernquist_halo_in_child(n, MASS, SCALE, g, seed=1)
-    solver = DirectGravity(SOFTENING, g, chunk=250)
+    solver = solver or DirectGravity(SOFTENING, g, chunk=250)
     run = jax.jit(leapfrog, static_argnums=(0, 5))
     orbits = run(solver, jnp.asarray(x), jnp.asarray(v), jnp.asarray(m), 2e-3, 500)
     return x, v, m, orbits
@@ -63,3 +63,24 @@ def test_isolated_halo_keeps_its_mass_profile_over_1_gyr():
     after = np.percentile(np.linalg.norm(np.asarray(orbits.position), axis=1), [25, 50, 75])
     print("quartile radii (kpc)", before.round(2), "->", after.round(2))
     assert np.all(np.abs(after / before - 1) < 0.04)
+
+
+@pytest.mark.slow
+def test_halo_under_the_tree_keeps_energy_and_angular_momentum():
+    """20,000 particles for 1 Gyr under the Barnes-Hut tree (theta 0.6): the energy
+    within the leapfrog's and the multipole's error, the angular momentum to the
+    multipole error (the tree's forces are not central pair forces)."""
+    from jaxspmhd.gravity import TreeGravity
+
+    g = GALACTIC.gravitational_constant
+    x, v, m, orbits = run_halo(20_000, TreeGravity(SOFTENING, g))
+    energy = np.asarray(orbits.energy)
+    drift = np.max(np.abs(energy - energy[0])) / abs(energy[0])
+    ang = np.asarray(orbits.angular_momentum)
+    scale = np.sum(m * np.linalg.norm(np.cross(x, v), axis=1))
+    spin = np.max(np.linalg.norm(ang - ang[0], axis=1)) / scale
+    print(
+        f"tree halo: max |E - E_0| / |E_0| {drift:.2e}, |L - L_0| / sum m|x x v| {spin:.2e}"
+    )
+    assert drift < 1e-3
+    assert spin < 1e-3

@@ -89,6 +89,21 @@ def test_cell_search_reach_gives_brute_force_pairs(reach, h_scale):
     assert counts.sum() == len(got)
 
 
+def test_cell_search_of_non_finite_points_returns_empty_rows():
+    """A step gone non-finite reaches the host search before the driver's check: it
+    gets empty rows (so the run stops on its own finite check) instead of cells from
+    NaN extents."""
+    from jaxspmhd.neighbours.cell_search import cell_search
+
+    x, h = uniform(np.random.default_rng(5), 100)
+    x[7, 1] = np.nan
+    counts, matrix, rows, cols = cell_search(
+        x, np.ones(3), (False,) * 3, h, None, lambda c: 16
+    )
+    assert counts.sum() == 0 and len(rows) == len(cols) == 0
+    assert matrix.shape == (100, 16) and (matrix == 100).all()
+
+
 @METHODS
 def test_mixed_periodicity_and_open_box(method):
     rng = np.random.default_rng(2)

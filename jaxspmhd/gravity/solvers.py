@@ -48,7 +48,7 @@ class TreeGravity:
     leaf_size: int = 8
     group_size: int = 32
     far_capacity: int = 4096
-    near_capacity: int = 8192
+    near_capacity: int = 4096
 
     def __post_init__(self):
         DirectGravity(self.softening, self.gravitational_constant)

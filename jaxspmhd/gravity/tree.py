@@ -3,13 +3,15 @@ shapes (Barnes & Hut 1986; the group walk of Barnes 1990; GADGET-2's tree, Sprin
 2005, Sect. 3.1).
 
 The octree is a linear (Morton-ordered) tree over the particles' bounding cube with
-``LEVELS`` = 10 levels below the root:
+``LEVELS`` = 20 levels below the root:
 
-1. particles are sorted by the Morton key of their level-10 cell (10 bits per axis);
+1. particles are sorted by the Morton key of their level-20 cell (20 bits per axis, in
+   two int32 words); the cube holds all but the farthest 0.1% of them, which sit in its
+   edge cells;
    a node of level l is a run of particles sharing the key's first 3 l bits, so every
    node is a contiguous range [start, end) of the sorted particles;
 2. a node exists when its parent holds more than ``leaf_size`` particles; it is a leaf
-   when it holds at most ``leaf_size`` (or sits at level 10). Ordered by (start, level)
+   when it holds at most ``leaf_size`` (or sits at level 20). Ordered by (start, level)
    the nodes are in depth-first preorder, so the node after a subtree is the first
    with start >= end (its skip pointer) and a walk needs no stack;
 3. each node carries its mass M, centre of mass and traceless quadrupole
@@ -19,7 +21,8 @@ The octree is a linear (Morton-ordered) tree over the particles' bounding cube w
 Targets are walked in groups of ``group_size`` consecutive sorted particles. A node is
 accepted for a group when the distance d from its centre of mass to the group's
 bounding box obeys d > b_max / theta and d > b_max + h, with b_max the radius about the
-centre of mass that holds the node's cell and h = 2.8 epsilon the softening support:
+centre of mass that holds the node's cell (or its farthest particle, where an outlier
+in an edge cell is beyond) and h = 2.8 epsilon the softening support:
 every pair it stands for is then Newtonian, and its field is the quadrupole expansion
 
     Phi = -G [M / r + r.Q.r / (2 r^5)],
@@ -38,8 +41,6 @@ to the multipole error.
 
 from __future__ import annotations
 
-import math
-
 import jax
 import jax.numpy as jnp
 from jax import lax
@@ -50,9 +51,14 @@ from jaxspmhd.gravity.softening import (
     softened_potential,
 )
 
-LEVELS = 10
-"""Levels below the root; 3 x 10 Morton bits fit an int32 key, and the smallest cell is
-1/1024 of the bounding cube."""
+OUTLIER_QUANTILE = 0.999
+"""The tree's cube holds this fraction of the particles; the rest sit in edge cells."""
+
+KEY_LEVELS = 10
+"""Levels per 30-bit word of the Morton key (an int32 without 64-bit mode)."""
+
+LEVELS = 2 * KEY_LEVELS
+"""Levels below the root: the smallest cell is 2^-20 of the cube."""
 
 
 def _spread_bits(v):
@@ -102,24 +108,39 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     dtype = position.dtype
     levels = LEVELS
     fixed = lax.stop_gradient(position)
-    lo = jnp.min(fixed, axis=0)
-    size = jnp.max(jnp.max(fixed, axis=0) - lo) * (1.0 + 1e-5) + jnp.finfo(dtype).tiny
+    # The cube holds all but the farthest 0.1% of the particles (in max-norm about the
+    # median), which fall into its edge cells: a few distant particles (an untruncated
+    # halo's tail) must not make every cell so large that the depth runs out.
+    middle = jnp.median(fixed, axis=0)
+    reach = jnp.quantile(jnp.max(jnp.abs(fixed - middle), axis=1), OUTLIER_QUANTILE)
+    size = 2.0 * reach * (1.0 + 1e-5) + jnp.finfo(dtype).tiny
+    lo = middle - 0.5 * size
     cells = 2**levels
     q = jnp.clip(((fixed - lo) / size * cells).astype(jnp.int32), 0, cells - 1)
-    key = (
-        (_spread_bits(q[:, 0]) << 2) | (_spread_bits(q[:, 1]) << 1) | _spread_bits(q[:, 2])
+    # The 60-bit Morton key as two 30-bit words: the first and the last 10 levels.
+    high, low = (
+        (_spread_bits(b[:, 0]) << 2) | (_spread_bits(b[:, 1]) << 1) | _spread_bits(b[:, 2])
+        for b in (q >> KEY_LEVELS, q & (2**KEY_LEVELS - 1))
     )
-    order = jnp.argsort(key)
-    key, q = key[order], q[order]
+    order = jnp.lexsort((low, high))
+    high, low, q = high[order], low[order], q[order]
     x = position[order]
     m = jnp.asarray(mass, dtype)[order]
     index = jnp.arange(n)
 
     starts, ends = [], []
     for level in range(levels + 1):
-        prefix = key >> (3 * (levels - level))
-        starts.append(jnp.searchsorted(prefix, prefix, side="left"))
-        ends.append(jnp.searchsorted(prefix, prefix, side="right"))
+        if level <= KEY_LEVELS:
+            prefix = (high >> (3 * (KEY_LEVELS - level)),)
+        else:
+            prefix = (high, low >> (3 * (levels - level)))
+        changes = jnp.zeros(n - 1, bool)
+        for word in prefix:
+            changes = changes | (word[1:] != word[:-1])
+        opens = jnp.concatenate([jnp.ones(1, bool), changes])
+        closes = jnp.concatenate([changes, jnp.ones(1, bool)])
+        starts.append(lax.cummax(jnp.where(opens, index, 0)))
+        ends.append(lax.cummin(jnp.where(closes, index + 1, n), reverse=True))
     start = jnp.stack(starts, axis=1)  # (N, L + 1): the block holding each particle
     count = jnp.stack(ends, axis=1) - start
     first = start == index[:, None]
@@ -141,13 +162,13 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     skip = jnp.searchsorted(node_start, node_end, side="left").astype(jnp.int32)
 
     # Target groups: runs of group_size particles cut from each particle's shallowest
-    # block of at most 4 group_size (its level-10 block where that one is larger), so
+    # block of at most 4 group_size (its level-20 block where that one is larger), so
     # groups are compact and nearly full.
     small = count <= 4 * group_size
     group_level = jnp.where(jnp.any(small, axis=1), jnp.argmax(small, axis=1), levels)
     block = jnp.take_along_axis(start, group_level[:, None], axis=1)[:, 0]
     opens = (index - block) % group_size == 0
-    group_capacity = 2 * n // group_size + 64
+    group_capacity = 3 * n // group_size + 64
     n_groups = jnp.sum(opens)
     group_start = jnp.nonzero(opens, size=group_capacity, fill_value=n)[0]
     group_start = group_start.astype(jnp.int32)
@@ -155,6 +176,7 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
 
     # Moments about each particle's cell centre at every level, summed into its node.
     moments = jnp.zeros((capacity, 10), dtype)
+    nodes_of = []
     for level in range(levels + 1):
         width = size / 2**level
         centre = lo + ((q >> (levels - level)).astype(dtype) + 0.5) * width
@@ -170,6 +192,7 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
         )
         flat_of = start[:, level] * (levels + 1) + level
         node_of = jnp.where(valid[flat_of], rank[flat_of], capacity)
+        nodes_of.append(node_of)
         moments = moments + jax.ops.segment_sum(row, node_of, num_segments=capacity)
     node_mass = moments[:, 0]
     safe_mass = jnp.where(node_mass > 0, node_mass, 1.0)
@@ -189,9 +212,15 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
         * width[:, None]
     )
     com = cell_centre + offset
-    b_max = lax.stop_gradient(
-        jnp.linalg.norm(offset, axis=1) + 0.5 * math.sqrt(3.0) * width
-    )
+    # b_max: the radius about the centre of mass that holds the node's cell, or its
+    # farthest particle where that is beyond (the outliers in the edge cells).
+    b_max = jnp.linalg.norm(offset, axis=1) + 0.5 * 3.0**0.5 * width
+    for node_of in nodes_of:
+        reach = jnp.linalg.norm(fixed[order] - lax.stop_gradient(com)[node_of], axis=1)
+        b_max = jnp.maximum(
+            b_max, jax.ops.segment_max(reach, node_of, num_segments=capacity)
+        )
+    b_max = lax.stop_gradient(b_max)
     return dict(
         order=order,
         group_start=group_start,
@@ -376,14 +405,13 @@ def evaluate_groups(tree, lists, groups, softening, batch: int):
             return jnp.where(live[:, None, None], out, 0.0)
 
         def step(k, total):
-            # Recomputed in the backward pass: only k is kept per iteration.
-            out = lax.cond(
+            # Pages are recomputed in the backward pass: only k is kept per iteration.
+            return lax.cond(
                 k * batch < n_pages,
-                pages,
-                lambda k: jnp.zeros((batch, size, 4), x.dtype),
-                k,
+                lambda t: t.at[group[k]].add(pages(k)),
+                lambda t: t,
+                total,
             )
-            return total.at[group[k]].add(out)
 
         return lax.fori_loop(0, steps, step, total)
 
@@ -408,7 +436,7 @@ def tree_gravity(
     leaf_size: int = 8,
     group_size: int = 32,
     far_capacity: int = 4096,
-    near_capacity: int = 8192,
+    near_capacity: int = 4096,
     batch: int = 256,
 ):
     """Accelerations (N, 3) and potentials (N,) of every particle by the tree of the

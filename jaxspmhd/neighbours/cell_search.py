@@ -320,6 +320,12 @@ def cell_search(
     periodic_arr = np.asarray(periodic, dtype=np.bool_)
     radius = np.ascontiguousarray(radius, dtype=np.float64)
     n = len(radius)
+    if not (np.isfinite(coords).all() and np.isfinite(radius).all()):
+        # A step already gone non-finite: no search (its cells would be undefined);
+        # empty rows, and the caller's finite check stops the run on that step.
+        k = int(capacity if capacity is not None else capacity_of(np.zeros(n, np.int64)))
+        empty = np.zeros(0, np.int32)
+        return np.zeros(n, np.int64), np.full((n, k), n, np.int32), empty, empty
     rmax = float(radius.max()) if n else 1.0
     cells = np.maximum(np.floor(reach * boxsize / rmax), 1).astype(np.int64)
     # Keep the cell count bounded for sparse open boxes.
