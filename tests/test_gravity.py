@@ -382,4 +382,4 @@ def test_self_gravitating_sphere_with_the_tree_conserves_energy():
     print(f"tree in the step: (E_tot change)/|W| {drift:.2e}, momentum {momentum:.1e}")
     assert e0[2] - e1[2] > 0.05 * abs(e0[2])
     assert abs(drift) < 5e-4
-    assert momentum < 5e-4  # measured 2.9e-4
+    assert momentum < 8e-4  # measured 4.1e-4

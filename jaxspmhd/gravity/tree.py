@@ -18,7 +18,8 @@ The octree is a linear (Morton-ordered) tree over the particles' bounding cube w
    Q_ij = sum m (3 y_i y_j - |y|^2 delta_ij), y = x - x_com, from per-level segment
    sums about the cell centre (no cancellation of large moments in float32).
 
-Targets are walked in groups of ``group_size`` consecutive sorted particles. A node is
+Targets are walked in groups of up to ``group_size`` consecutive sorted particles, cut
+from the smallest nodes of at most 4 ``group_size``, so each group is compact. A node is
 accepted for a group when the distance d from its centre of mass to the group's
 bounding box obeys d > b_max / theta and d > b_max + h, with b_max the radius about the
 centre of mass that holds the node's cell (or its farthest particle, where an outlier
