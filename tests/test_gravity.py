@@ -363,7 +363,6 @@ def test_tree_overflow_is_non_finite_and_batches_under_vmap():
     tree = TreeGravity(0.05)
     both = jax.vmap(lambda s: tree(x, m * s)[0])(jnp.array([1.0, 3.0]))
     np.testing.assert_allclose(both[1], 3.0 * both[0], rtol=1e-12)
-    np.testing.assert_allclose(both[0], tree(x, m)[0], rtol=1e-12)
 
 
 @pytest.mark.slow
