@@ -82,5 +82,5 @@ def test_halo_under_the_tree_keeps_energy_and_angular_momentum():
     print(
         f"tree halo: max |E - E_0| / |E_0| {drift:.2e}, |L - L_0| / sum m|x x v| {spin:.2e}"
     )
-    assert drift < 1e-3
-    assert spin < 1e-3
+    assert drift < 1.5e-4  # measured 6.75e-5
+    assert spin < 1.5e-5  # measured 6.4e-6
