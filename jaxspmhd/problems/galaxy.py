@@ -1,25 +1,26 @@
 """A small isolated disk galaxy in a dark-matter halo (paper Sect. 4.1, reduced). The
 halo is an analytic Hernquist potential (``halo=static``, the cheap default) or
 ``n_dark`` collisionless particles sampled from its equilibrium distribution function
-(``halo=live``, ``PartType1`` in the snapshots), both under direct-summation gravity.
+(``halo=live``, ``PartType1`` in the snapshots). Self-gravity (``gravity``) is the
+direct sum, or the Barnes-Hut tree from 10^4 particles on (``auto``).
 
 Units are GALACTIC (kpc, Msun, Gyr; B in code units with mu0 = 1, written to the
 snapshots' /Units so readers give Gauss). Total mass 2.4e11 Msun: a Hernquist halo of
 2.2e11 Msun and scale 15 kpc, and a gas disk of 2e10 Msun, exponential in radius
 (scale 5 kpc) out to r0 = 20 kpc, Gaussian in height (0.4 kpc), ``n`` equal-mass
-particles sampled at random (seeded), self-gravitating (direct summation, softening
-``softening``). A low-density medium at rest (``igm_density``, the same particle mass)
-fills a 64 kpc cube around the disk, so the disk has no free boundary. Isothermal
-gas, c_s = 30 km/s (so the disk is Toomre-stable). The halo's static potential is
-softened with the same ``softening`` (a core, not a cusp). The disk rotates with
-v_phi = sqrt(R |g_R|) from the gravity of the halo and the gas at the particles
-themselves (the pressure support, (c_s / v_phi)^2 of it or about 4%, is left to the
-relaxation). The field is the paper's ring, B_phi = b0 = 1e-12 G for
-``ring_inner`` < R < ``ring_outer`` through A_z as in the rotating disk (Sect. 3.1),
-with the paper's eta = 6e24 cm^2/s. As in the paper, the galaxy first relaxes without a
-field (``relax``, default 0.2 Gyr: hydrodynamics and gravity, a run of its own before
-the set-up is returned); the ring is then seeded on the relaxed particles and the clock
-restarts at t = 0. ``relax=0`` seeds the sampled disk directly. Extra diagnostics:
+particles sampled at random (seeded), self-gravitating (softening ``softening``). A
+low-density medium at rest (``igm_density``, the same particle mass) fills a 64 kpc
+cube around the disk, so the disk has no free boundary. Isothermal gas, c_s = 30 km/s
+(so the disk is Toomre-stable). The halo's static potential is softened with the
+same ``softening`` (a core, not a cusp). The disk rotates with v_phi = sqrt(R |g_R|)
+from the gravity of the halo and the gas at the particles themselves (the pressure
+support, (c_s / v_phi)^2 of it or about 4%, is left to the relaxation). The field is
+the paper's ring, B_phi = b0 = 1e-12 G for ``ring_inner`` < R < ``ring_outer``
+through A_z as in the rotating disk (Sect. 3.1), with the paper's eta = 6e24 cm^2/s.
+As in the paper, the galaxy first relaxes without a field (``relax``, default 0.2 Gyr:
+hydrodynamics and gravity, a run of its own before the set-up is returned); the ring
+is then seeded on the relaxed particles and the clock restarts at t = 0. ``relax=0``
+seeds the sampled disk directly. Extra diagnostics:
 the mass-weighted means of |B_r|, |B_phi|, |B_z| and |B| of the disk gas (R < r0,
 |z| < 2 kpc) in units of b0, and the gravitational energy E_grav of all particles
 (in the static halo and their own; E_tot leaves it out, and the isothermal gas does
