@@ -10,6 +10,16 @@ from jaxspmhd.gravity.direct import DEFAULT_CHUNK, direct_gravity
 from jaxspmhd.gravity.tree import tree_gravity
 
 
+def _check_softening_and_constant(softening: float, gravitational_constant: float):
+    """The checks every solver makes of its softening and G."""
+    if not softening > 0:
+        raise ValueError(f"softening must be > 0, got {softening}")
+    if not gravitational_constant > 0:
+        raise ValueError(
+            f"gravitational_constant must be > 0, got {gravitational_constant}"
+        )
+
+
 @dataclass(frozen=True)
 class DirectGravity:
     """Direct summation (:func:`~jaxspmhd.gravity.direct.direct_gravity`) with one
@@ -21,12 +31,7 @@ class DirectGravity:
     chunk: int = DEFAULT_CHUNK
 
     def __post_init__(self):
-        if not self.softening > 0:
-            raise ValueError(f"softening must be > 0, got {self.softening}")
-        if not self.gravitational_constant > 0:
-            raise ValueError(
-                f"gravitational_constant must be > 0, got {self.gravitational_constant}"
-            )
+        _check_softening_and_constant(self.softening, self.gravitational_constant)
 
     def __call__(self, position, mass):
         return direct_gravity(
@@ -51,7 +56,7 @@ class TreeGravity:
     near_capacity: int = 4096
 
     def __post_init__(self):
-        DirectGravity(self.softening, self.gravitational_constant)
+        _check_softening_and_constant(self.softening, self.gravitational_constant)
         if not 0 < self.theta < 1:
             raise ValueError(f"theta must be in (0, 1), got {self.theta}")
         for name in ("leaf_size", "group_size", "far_capacity", "near_capacity"):

@@ -102,9 +102,10 @@ def _quadrupole_field(r, mass, quad):
 
 def build_tree(position, mass, leaf_size: int, group_size: int):
     """The linear octree of the module docstring: a dict of the sort ``order`` (N,),
-    sorted positions and masses, and per node (static capacity, real nodes first):
-    ``start``, ``end``, ``skip``, ``leaf``, ``mass``, ``com``, ``quad``, ``b_max``, and
-    ``n_nodes``."""
+    the sorted ``position`` and ``mass``, the target groups (``group_start``,
+    ``group_end``, ``n_groups``), and per node (static capacity, real nodes first):
+    ``start``, ``end``, ``skip``, ``leaf``, ``node_mass``, ``com``, ``quad``, ``b_max``,
+    with ``n_nodes``."""
     n = position.shape[0]
     dtype = position.dtype
     levels = LEVELS
@@ -216,8 +217,9 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     # b_max: the radius about the centre of mass that holds the node's cell, or its
     # farthest particle where that is beyond (the outliers in the edge cells).
     b_max = jnp.linalg.norm(offset, axis=1) + 0.5 * 3.0**0.5 * width
+    fixed_sorted, fixed_com = fixed[order], lax.stop_gradient(com)
     for node_of in nodes_of:
-        reach = jnp.linalg.norm(fixed[order] - lax.stop_gradient(com)[node_of], axis=1)
+        reach = jnp.linalg.norm(fixed_sorted - fixed_com[node_of], axis=1)
         b_max = jnp.maximum(
             b_max, jax.ops.segment_max(reach, node_of, num_segments=capacity)
         )
@@ -262,8 +264,9 @@ def walk_groups(
     members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
     member = members < tree["group_end"][:, None]
     members = jnp.where(member, members, n - 1)
-    lo = jnp.min(jnp.where(member[..., None], x[members], jnp.inf), axis=1)
-    hi = jnp.max(jnp.where(member[..., None], x[members], -jnp.inf), axis=1)
+    x_members = x[members]
+    lo = jnp.min(jnp.where(member[..., None], x_members, jnp.inf), axis=1)
+    hi = jnp.max(jnp.where(member[..., None], x_members, -jnp.inf), axis=1)
     empty = ~member[:, 0]
     centre = jnp.where(empty[:, None], 0.0, 0.5 * (lo + hi))
     half = jnp.where(empty[:, None], 0.0, 0.5 * (hi - lo))
@@ -351,7 +354,8 @@ def _pages(count, capacity: int):
 
 
 def evaluate_groups(tree, lists, groups, softening, batch: int):
-    """Accelerations / G (N, 3) and potentials / G (N,) from the walk's lists:
+    """Accelerations / G (N, 3) and potentials / G (N,), in the particles' input order,
+    from the walk's lists:
     quadrupoles of the accepted nodes plus softened pairs with the opened leaves'
     particles (the self pair left out); non-finite in groups whose lists overflowed.
 
@@ -421,7 +425,8 @@ def evaluate_groups(tree, lists, groups, softening, batch: int):
     total = accumulate(total, near_page, n_near, near.shape[1])
     overflow = (n_far > far.shape[1]) | (n_near > near.shape[1])
     total = jnp.where(overflow[:, None, None], jnp.nan, total)
-    slot = jnp.where(member, members, n).ravel()
+    # Straight back to the input order: each sorted slot's particle is order[slot].
+    slot = jnp.where(member, tree["order"][members], n).ravel()
     out = jnp.zeros((n, 4), x.dtype).at[slot].set(total.reshape(-1, 4), mode="drop")
     bad = jnp.where(tree["n_groups"] > count, jnp.nan, 0.0)
     return out[:, :3] + bad, out[:, 3] + bad
@@ -455,5 +460,4 @@ def tree_gravity(
     )
     acc, phi = evaluate_groups(tree, lists, groups, softening, batch)
     g_const = jnp.asarray(gravitational_constant, position.dtype)
-    unsort = jnp.zeros(n, jnp.int32).at[tree["order"]].set(jnp.arange(n, dtype=jnp.int32))
-    return g_const * acc[unsort], g_const * phi[unsort]
+    return g_const * acc, g_const * phi
