@@ -143,6 +143,7 @@ class Params:
 
 
 EOS_KINDS = ("adiabatic", "isothermal")
+TIMESTEP_DESIGNS = ("compacted", "masked")
 
 
 @dataclass(frozen=True)
@@ -165,6 +166,13 @@ class Config:
       iterations + 1 density loops, or iterations loops without the re-evaluation).
     hydro_forces, lorentz_force: switch the pressure/viscous and the magnetic forces
       (``lorentz_force=False`` with hydro on evolves the field passively in the flow).
+    timestep_levels: 0 for one global step; L > 0 for power-of-two block timesteps
+      over 2^L substeps of dt_min / 2 (steps from dt_min / 2 to 2^(L-1) dt_min;
+      :mod:`jaxspmhd.integration.blocks`).
+    timestep_design: how a block substep computes its active particles:
+      ``"compacted"`` (their rows gathered into the smallest of a few padded
+      capacities) or ``"masked"`` (every particle computed, the inactive ones'
+      results discarded).
     """
 
     box: Box = Box()
@@ -184,6 +192,8 @@ class Config:
     batch_size: int = 2048
     skin: float = 0.2
     neighbour_search: str = "cells"
+    timestep_levels: int = 0
+    timestep_design: str = "compacted"
 
     def __post_init__(self):
         if self.eos not in EOS_KINDS:
@@ -199,6 +209,21 @@ class Config:
         if self.neighbour_search not in ("cells", "tree"):
             raise ValueError(
                 f"unknown neighbour_search {self.neighbour_search!r}; valid: cells, tree"
+            )
+
+        if not 0 <= self.timestep_levels <= 12:
+            raise ValueError(
+                f"timestep_levels must be in 0..12, got {self.timestep_levels}"
+            )
+        if self.timestep_design not in TIMESTEP_DESIGNS:
+            raise ValueError(
+                f"unknown timestep_design {self.timestep_design!r}; valid: "
+                + ", ".join(TIMESTEP_DESIGNS)
+            )
+        if self.timestep_levels and self.prescribed_velocity is not None:
+            raise ValueError(
+                "timestep_levels > 0 needs dynamic particles (a kinematic run has one "
+                "global step)"
             )
 
     def replace(self, **changes) -> Config:

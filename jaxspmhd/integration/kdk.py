@@ -33,6 +33,25 @@ class StepResult(NamedTuple):
     finite: jax.Array
 
 
+def all_finite(state: State) -> jax.Array:
+    """Whether every evolved field of ``state`` is finite (the collisionless
+    particles' positions and velocities included)."""
+    dark = state.collisionless
+    leaves = (
+        state.position,
+        state.velocity,
+        state.internal_energy,
+        state.smoothing_length,
+        state.density,
+        state.acceleration,
+        state.magnetic,
+        state.cleaning,
+        state.dt,
+        *(() if dark is None else (dark.position, dark.velocity)),
+    )
+    return jnp.all(jnp.asarray([jnp.all(jnp.isfinite(leaf)) for leaf in leaves]))
+
+
 def drifted_positions(config: Config, params: Params, state: State, t_stop):
     """x^{n+1} of the next step: x^n + dt (v^n + dt a^n / 2), dt = min(dt, t_stop - t),
     or the midpoint rule along the imposed flow in kinematic mode (the flow's own
@@ -67,7 +86,14 @@ def make_step(
     predicted v* = v^{n+1/2} + dt/2 a^n;  v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}; the same for
     u, the magnetic variable, its cleaning scalar and the viscosity switch. dt is the
     state's dt clipped so as not to pass ``t_stop``.
+
+    With ``config.timestep_levels`` > 0 the step is a cycle of block timesteps
+    (:class:`~jaxspmhd.integration.blocks.BlockCycle`).
     """
+    if config.timestep_levels:
+        from jaxspmhd.integration.blocks import BlockCycle
+
+        return BlockCycle(config, scheme)
     box = config.box
     support = config.kernel.support
     kinematic = config.prescribed_velocity
@@ -148,29 +174,7 @@ def make_step(
             config,
         )
         valid = neighbours.is_valid(nbr, x_new, rates.smoothing_length, box, support)
-        finite = jnp.all(
-            jnp.asarray(
-                [
-                    jnp.all(jnp.isfinite(leaf))
-                    for leaf in (
-                        new.position,
-                        new.velocity,
-                        new.internal_energy,
-                        new.smoothing_length,
-                        new.density,
-                        new.acceleration,
-                        new.magnetic,
-                        new.cleaning,
-                        new.dt,
-                        *(
-                            ()
-                            if dark is None
-                            else (new.collisionless.position, new.collisionless.velocity)
-                        ),
-                    )
-                ]
-            )
-        )
+        finite = all_finite(new)
         return StepResult(new, valid, finite)
 
     return step

@@ -11,7 +11,7 @@ import jax.numpy as jnp
 
 from jaxspmhd.core import eos
 from jaxspmhd.core.state import Config, Params, State
-from jaxspmhd.neighbours.lists import NeighbourList
+from jaxspmhd.neighbours.lists import ActiveRows, NeighbourList
 from jaxspmhd.schemes import HYDRO
 from jaxspmhd.sph import mhd
 from jaxspmhd.sph.hydro import hydro_rates, viscosity_switch_rate
@@ -31,6 +31,7 @@ class Rates(NamedTuple):
     magnetic_field: jax.Array
     magnetic_divergence: jax.Array
     collisionless_acceleration: jax.Array | None = None
+    raw_magnetic_field: jax.Array | None = None
 
 
 def viscosity_alpha(config: Config, params: Params, state: State):
@@ -90,11 +91,44 @@ def compute_rates(
     nbr: NeighbourList,
     time,
     scheme=HYDRO,
+    rows=None,
+    raw_field=None,
 ) -> Rates:
     """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
-    d alpha/dt and the induction rates."""
-    dens = density_of(config, state, nbr)
-    field = scheme.field(config, params, state, dens, nbr)
+    d alpha/dt and the induction rates.
+
+    ``rows`` (M,) (ids padded with N), optional: the rates of those particles only
+    (a block timestep's active set). Their density and force loops run over their own
+    rows; every other particle keeps the state's density, h and Omega, which the
+    active particles' loops read, and gets meaningless rates. The scheme's field
+    loops (B = curl A and its smoothing) still run over every particle, as the active
+    ones read their neighbours' B, except that with ``raw_field`` (N, 3), the other
+    particles' unsmoothed B, the vector potential's curl and smoothing run over the
+    active rows too (not with the resistivity switch, whose alpha_B every pair reads).
+    The rates' ``raw_magnetic_field`` is the unsmoothed B."""
+    loops = nbr if rows is None else ActiveRows(nbr, rows)
+    dens = density_of(config, state, loops)
+    if rows is not None:
+        active = loops.active()
+        dens = type(dens)(
+            *(
+                jnp.where(active, new, old)
+                for new, old in zip(
+                    dens,
+                    (state.density, state.smoothing_length, state.omega, dens.residual),
+                    strict=True,
+                )
+            )
+        )
+    partial = (
+        rows is not None
+        and raw_field is not None
+        and not (getattr(scheme, "resistivity", False) and scheme.resistivity_switch)
+    )
+    if partial:
+        field = scheme.field(config, params, state, dens, loops, raw_field)
+    else:
+        field = scheme.field(config, params, state, dens, nbr)
     magnetic_field = field.force_field if scheme.magnetic else None
     # The fast speed (sound speed without the Lorentz force) sets c_h; computed here as
     # in hydro_rates (XLA merges the two) so the induction fields exist before the loop.
@@ -112,7 +146,7 @@ def compute_rates(
         dens.omega,
         state.internal_energy,
         viscosity_alpha(config, params, state),
-        nbr,
+        loops,
         magnetic_field=magnetic_field,
         lorentz_force=config.lorentz_force,
         scheme_fields=scheme.induction_fields(config, params, state, dens, field, fast),
@@ -160,22 +194,29 @@ def compute_rates(
         field.force_field,
         induction.divergence,
         dark_gravity,
+        field.raw_field,
     )
 
 
 def timestep(params: Params, smoothing_length, signal_speed, acceleration):
     """Global dt = min(C_cour h / v_sig, C_force sqrt(h / |a|), C_cour h^2 / eta) over
     particles (v_sig holds the fast magnetosonic speed in MHD; the last limit is the
-    explicit diffusion's, active for eta > 0)."""
-    dt_courant = params.c_courant * jnp.min(smoothing_length / signal_speed)
+    explicit diffusion's, active for eta > 0): the minimum of
+    :func:`particle_timestep`."""
+    return jnp.min(particle_timestep(params, smoothing_length, signal_speed, acceleration))
+
+
+def particle_timestep(params: Params, smoothing_length, signal_speed, acceleration):
+    """(N,) each particle's own dt: the smallest of C_cour h / v_sig,
+    C_force sqrt(h / |a|) and, for eta > 0, C_cour h^2 / eta."""
     acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
     tiny = jnp.finfo(acc.dtype).tiny
-    dt_force = params.c_force * jnp.min(jnp.sqrt(smoothing_length / jnp.maximum(acc, tiny)))
-    eta = jnp.maximum(jnp.max(jnp.asarray(params.eta)), 0.0)
-    dt_diffusion = (
-        params.c_courant * jnp.min(smoothing_length) ** 2 / jnp.where(eta > 0, eta, 1.0)
+    dt = jnp.minimum(
+        params.c_courant * (smoothing_length / signal_speed),
+        params.c_force * jnp.sqrt(smoothing_length / jnp.maximum(acc, tiny)),
     )
-    dt = jnp.minimum(dt_courant, dt_force)
+    eta = jnp.maximum(jnp.max(jnp.asarray(params.eta)), 0.0)
+    dt_diffusion = params.c_courant * smoothing_length**2 / jnp.where(eta > 0, eta, 1.0)
     return jnp.where(eta > 0, jnp.minimum(dt, dt_diffusion), dt)
 
 
@@ -200,7 +241,12 @@ def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> S
                 "softening (their timestep is C_force sqrt(softening / |a|))"
             )
         dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark.acceleration))
-    return state.replace(
+    return state.replace(**rate_fields(rates), dt=dt, collisionless=dark)
+
+
+def rate_fields(rates: Rates) -> dict[str, jax.Array]:
+    """The :class:`~jaxspmhd.core.state.State` fields that hold ``rates``, by name."""
+    return dict(
         density=rates.density,
         smoothing_length=rates.smoothing_length,
         omega=rates.omega,
@@ -212,8 +258,6 @@ def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> S
         cleaning_rate=rates.cleaning_rate,
         magnetic_field=rates.magnetic_field,
         magnetic_divergence=rates.magnetic_divergence,
-        dt=dt,
-        collisionless=dark,
     )
 
 

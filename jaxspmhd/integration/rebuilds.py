@@ -19,6 +19,7 @@ import jax.numpy as jnp
 from jax import lax
 
 from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.integration.blocks import BlockCycle
 from jaxspmhd.integration.kdk import StepResult, drifted_positions
 from jaxspmhd.integration.loops import (
     LIST_INVALID,
@@ -49,6 +50,9 @@ def step_rebuilding(
     rebuilt at the larger h (which covers it), as one traced step; a refusal even then
     is returned (``list_valid`` False). Returns (the step's result, the list it used,
     ``aux``)."""
+    if isinstance(step, BlockCycle):
+        # a cycle of block timesteps rebuilds the list at its own substeps
+        return step.cycle(state, params, nbr, aux, t_stop, rebuild)
     box, support = config.box, config.kernel.support
     x_new = drifted_positions(config, params, state, t_stop)
 

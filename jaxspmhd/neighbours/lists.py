@@ -72,6 +72,26 @@ class NeighbourList:
         return int(self.extra_pairs) > self.extra_capacity
 
 
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class ActiveRows:
+    """The rows of ``neighbours`` for a subset of the particles: the pair sums over it
+    (``sph.operators.pair_sum``) compute only the particles in ``rows`` and give zeros
+    elsewhere (the compacted active set of a block timestep).
+
+    neighbours: the full list (its rows are gathered for the active particles).
+    rows: (M,) int32 ids of the active particles, padded with N (a static capacity M).
+    """
+
+    neighbours: NeighbourList
+    rows: jax.Array
+
+    def active(self) -> jax.Array:
+        """(N,) bool: which particles ``rows`` holds."""
+        n = self.neighbours.indices.shape[0]
+        return jnp.zeros(n, bool).at[self.rows].set(True, mode="drop")
+
+
 def _tree_coordinates(x: np.ndarray, box: Box, rmax: float):
     """Shift positions into [0, boxsize) per axis for cKDTree's periodic topology.
 
@@ -334,6 +354,21 @@ def is_valid(nbr: NeighbourList, position, smoothing_length, box: Box, support: 
     d = jnp.sqrt(jnp.sum(disp * disp, axis=-1))
     growth = support * (smoothing_length - nbr.reference_smoothing_length)
     return jnp.all(growth + d + jnp.max(d) <= nbr.skin_length)
+
+
+def neighbour_min(values, nbr: NeighbourList):
+    """(N,) the smallest of ``values`` (N,) over each particle and its listed
+    neighbours, the overflow pairs included (padded ids read the particle itself)."""
+    n = nbr.indices.shape[0]
+    own = jnp.arange(n, dtype=nbr.indices.dtype)[:, None]
+    ids = jnp.where(nbr.indices < n, nbr.indices, own)
+    lowest = jnp.minimum(values, jnp.min(values[ids], axis=1))
+    if nbr.extra_rows.shape[0] == 0:
+        return lowest
+    rows = jnp.clip(nbr.extra_rows, 0, n - 1)
+    cols = jnp.where(nbr.extra_cols < n, nbr.extra_cols, rows)
+    spill = jax.ops.segment_min(values[cols], nbr.extra_rows, num_segments=n)
+    return jnp.minimum(lowest, spill)
 
 
 def brute_force_pairs(position, smoothing_length, box: Box, radius_factor: float):

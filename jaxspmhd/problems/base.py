@@ -62,6 +62,19 @@ COMMON_OPTIONS: dict[str, Option] = {
         str, "cells", "host neighbour search", choices=("cells", "tree")
     ),
     "batch_size": Option(int, 2048, "particles per chunk of the pair loops", low=1),
+    "timestep_levels": Option(
+        int,
+        0,
+        "block timesteps over 2^L substeps of dt_min / 2 (0: one global step)",
+        low=0,
+        high=12,
+    ),
+    "timestep_design": Option(
+        str,
+        "compacted",
+        "active particles of a block substep: gathered rows or all computed",
+        choices=("compacted", "masked"),
+    ),
     "n_outputs": Option(int, 4, "snapshots after the initial one (equally spaced)", low=1),
 }
 
@@ -101,6 +114,8 @@ def make_config(options: dict[str, Any], **fixed) -> Config:
         skin=float(options["skin"]),
         neighbour_search=str(options["neighbour_search"]),
         batch_size=int(options["batch_size"]),
+        timestep_levels=int(options["timestep_levels"]),
+        timestep_design=str(options["timestep_design"]),
         **fixed,
     )
 

@@ -185,6 +185,7 @@ class Run:
         stop = jnp.asarray(min(step_stop, np.iinfo(np.int32).max), dtype=jnp.int32)
         if nbr is None:
             nbr = self.nbrs.build(state, target)
+        overflowed_at = None
         while True:
             # state is donated: only the returned one is valid after the call.
             state, nbr, status, taken, _ = self._advance(
@@ -200,6 +201,12 @@ class Run:
             if status == LIST_INVALID:
                 # h outgrew even a list rebuilt at the grown h within one step
                 self.nbrs.widen_skin()
+            if status == LIST_OVERFLOW:
+                # the same step again: its own rebuilds need longer shapes than a
+                # build at its start gives
+                if overflowed_at == int(state.step):
+                    self.nbrs.grow()
+                overflowed_at = int(state.step)
             if status in (LIST_INVALID, LIST_OVERFLOW):
                 nbr = self.nbrs.build(state, target)
 
@@ -272,6 +279,12 @@ class Run:
             return state
         state = _own(state)
         return self._advance_to(state, np.inf, int(state.step) + n_steps)[0]
+
+    def until(self, t_stop: float, state: State | None = None) -> State:
+        """Advance ``state`` or the settled set-up to time ``t_stop`` (no output),
+        rebuilding neighbour lists as needed; for scripts and benchmarks."""
+        state = _own(self._settled(state))
+        return self._advance_to(state, t_stop, np.iinfo(np.int32).max)[0]
 
     def _fail(self, state: State, nbr: NeighbourList):
         """Locate the first non-finite value of the rejected step and stop."""

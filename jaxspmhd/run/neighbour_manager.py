@@ -120,6 +120,15 @@ class NeighbourManager:
         self.capacity = None
         self.extra_capacity = None
 
+    def grow(self) -> None:
+        """Longer rows and twice the flat list, for a chunk whose traced rebuilds
+        outgrew the shapes at positions no host build saw (within a cycle of block
+        timesteps, whose substeps rebuild the list at their own positions)."""
+        if self.capacity is not None:
+            self.capacity += 8
+        if self.extra_capacity is not None:
+            self.extra_capacity *= 2
+
     def widen_skin(self) -> None:
         self.skin *= 1.5
 

@@ -140,7 +140,11 @@ class VectorPotential:
             a_ab = a_ab + gradient @ dx
         return a_ab
 
-    def field(self, config, params, state, dens, nbr):
+    def field(self, config, params, state, dens, nbr, raw_field=None):
+        """B = curl A (raw) and its kernel average (Eq. 10), div B and alpha_B. With
+        ``nbr`` an :class:`~jaxspmhd.neighbours.lists.ActiveRows` and ``raw_field`` the
+        other particles' raw B, only the active rows are computed; the others keep
+        ``raw_field`` and the state's force field."""
         kernel = config.kernel
         gradient = self._gradient(state.magnetic.dtype)
         fields = field_particles(state, dens, state.magnetic)
@@ -156,6 +160,10 @@ class VectorPotential:
             )
             / (dens.omega * dens.density)[:, None]
         )
+        active = None
+        if raw_field is not None:
+            active = nbr.active()[:, None]
+            raw = jnp.where(active, raw, raw_field)
         force_field, div, alpha_b = field_loop(
             config,
             params,
@@ -166,6 +174,8 @@ class VectorPotential:
             smooth=self.smooth,
             switch=self.resistivity and self.resistivity_switch,
         )
+        if active is not None:
+            force_field = jnp.where(active, force_field, state.magnetic_field)
         return MagneticField(force_field, raw, div, alpha_b)
 
     def cleaning_energy(self, state) -> float:

@@ -29,7 +29,7 @@ from jax import lax
 
 from jaxspmhd.core.box import Box
 from jaxspmhd.core.kernels import Kernel
-from jaxspmhd.neighbours.lists import NeighbourList
+from jaxspmhd.neighbours.lists import ActiveRows, NeighbourList
 
 PyTree = Any
 DEFAULT_BATCH_SIZE = 2048
@@ -85,7 +85,9 @@ def pair_sum(
         their geometry; returns a pytree of (..., K) pair contributions.
       particles: pytree of (N, ...) fields.
       neighbours: a :class:`NeighbourList` (padded rows plus the flat list of pairs
-        beyond them) or a bare (N, K) id matrix padded with N.
+        beyond them), a bare (N, K) id matrix padded with N, or an
+        :class:`~jaxspmhd.neighbours.lists.ActiveRows` (only its rows are summed; the
+        other particles get zeros).
       box: domain (minimum image).
       position: (N, 3) positions.
       with_max: ``pair_term`` returns ``(sums, maxima)``; the second pytree is reduced
@@ -93,6 +95,9 @@ def pair_sum(
     Returns:
       pytree of (N, ...) reductions, the structure of ``pair_term``'s output.
     """
+    rows = None
+    if isinstance(neighbours, ActiveRows):
+        rows, neighbours = neighbours.rows, neighbours.neighbours
     if isinstance(neighbours, NeighbourList):
         indices, extra_rows, extra_cols = (
             neighbours.indices,
@@ -133,10 +138,27 @@ def pair_sum(
     # every pair (a no-op when nothing is differentiated; ``lax.map``'s scan already
     # keeps the chunks apart, hence no CSE guard).
     one_particle = jax.checkpoint(one_particle, prevent_cse=False)
-    size = min(batch_size, n)
-    total = lax.map(one_particle, (particles, position, indices), batch_size=size)
+    if rows is None:
+        size = min(batch_size, n)
+        total = lax.map(one_particle, (particles, position, indices), batch_size=size)
+    else:
+        # Only the active rows, scattered back into zeros (padded ids N are dropped).
+        targets = (
+            tree_map(lambda f: _gather(f, rows), particles),
+            _gather(position, rows),
+            _gather(indices, rows),
+        )
+        compact = lax.map(one_particle, targets, batch_size=min(batch_size, len(rows)))
+        total = tree_map(
+            lambda t: jnp.zeros((n, *t.shape[1:]), t.dtype).at[rows].set(t, mode="drop"),
+            compact,
+        )
     if extra_rows is None or extra_rows.shape[0] == 0:
         return total
+    if rows is not None:
+        active = jnp.zeros(n, bool).at[rows].set(True, mode="drop")
+        listed = _gather(active, extra_rows) & (extra_rows < n)
+        extra_rows = jnp.where(listed, extra_rows, n)
 
     # Pairs beyond the padded rows: each is a row of length one, reduced onto its
     # particle with segment sums (rows padded with id n are dropped; their padded

@@ -1,0 +1,306 @@
+"""Power-of-two block timesteps (individual timesteps, as GADGET-2, Phantom and SWIFT
+use them), taken as one step of the run: a cycle of 2^L substeps of a base step dt_b in
+which each particle advances with its own step 2^k dt_b, so that the few particles that
+need a short step do not set it for all the others.
+
+The cycle starts and ends with every particle synchronised (its rates fresh), so it
+takes and returns the same :class:`~jaxspmhd.core.state.State` as a global step, the
+neighbour list is rebuilt inside it as the substeps need, and snapshots, restarts, the
+driver and the traced run are those of global steps.
+
+- Base step: dt_b = dt_min / 2, with dt_min the smallest particle step
+  (:func:`~jaxspmhd.integration.rates.particle_timestep`, the criteria of the global
+  step per particle), so that a particle whose step halves within the cycle can follow
+  it; a cycle that would pass ``t_stop`` is shortened to land on it. L levels give
+  steps from dt_min / 2 to 2^(L-1) dt_min.
+- Bins: particle i takes k_i = floor(log2(dt_i / dt_b)), at most L, lowered until it is
+  at most two bins above every neighbour (Saitoh & Makino 2009, MNRAS 697, L99), so a
+  particle on a long step cannot be hit unawares by a shock from a short-step region.
+- Substep s: every particle drifts, x += dt_b v_half_i, with v_half_i = v_i +
+  Delta_i a_i / 2 from the start of its step (Delta_i = 2^k_i dt_b). The particles
+  whose step ends with the substep are active: their rates are computed on the fields
+  of all particles predicted to that time (q_i + tau_i dq_i/dt, tau_i the time since
+  particle i's step began, as the global step predicts v, u and the field), with the
+  inactive particles' density, h and Omega held from their last update. Each active
+  particle takes the closing kick of its step and the opening kick of the next (KDK,
+  :mod:`~jaxspmhd.integration.kdk`, with its own Delta_i), and may move to a smaller
+  bin (its new dt_i, two above its neighbours); it moves to a larger one only at the
+  next cycle. The last substep ends every particle's step.
+- The active set's rates (``Config.timestep_design``): ``"compacted"`` gathers the
+  active particles' rows into the smallest of the capacities N, N/2, ..., N/32 that
+  holds them (``lax.switch``; the density and force loops run over those rows only,
+  :class:`~jaxspmhd.neighbours.lists.ActiveRows`), ``"masked"`` computes every particle
+  and keeps the active ones' rates. A substep with no active particle computes nothing.
+
+Not supported: collisionless particles (their gravity-only steps are not binned yet)
+and kinematic runs (one global step; ``Config`` refuses them). Under ``jax.vmap`` over
+parameters the switch becomes a select of every branch, which costs more than global
+steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from jaxspmhd.core.state import Config, Params, State
+from jaxspmhd.integration.kdk import StepResult, all_finite
+from jaxspmhd.integration.rates import (
+    Rates,
+    compute_rates,
+    particle_timestep,
+    rate_fields,
+    timestep,
+    viscosity_alpha,
+)
+from jaxspmhd.neighbours.lists import NeighbourList, is_valid, neighbour_min
+from jaxspmhd.sph.operators import Density
+
+LIMITER_BINS = 2  # a particle at most two bins (a factor 4 in dt) above its neighbours
+SMALLEST_SHARE = 5  # compacted capacities N, N/2, ..., N / 2^5
+
+
+def timestep_bins(dt, base, levels: int) -> jax.Array:
+    """(N,) int32 k = floor(log2(dt / base)), clipped to 0..levels."""
+    k = jnp.floor(jnp.log2(dt / base))
+    return jnp.clip(k, 0, levels).astype(jnp.int32)
+
+
+def limited_bins(bins, nbr: NeighbourList, levels: int) -> jax.Array:
+    """``bins`` lowered until none is more than LIMITER_BINS above a neighbour's
+    (levels / 2 passes reach the fixed point: a particle d neighbours away from a bin-0
+    one is held to at most 2 d)."""
+    for _ in range(levels // LIMITER_BINS + 1):
+        bins = jnp.minimum(bins, neighbour_min(bins, nbr) + LIMITER_BINS)
+    return bins
+
+
+def capacities(n: int, design: str) -> tuple[int, ...]:
+    """The padded sizes of the active set, largest first (just N when masked)."""
+    if design == "masked":
+        return (n,)
+    sizes = [n]
+    for _ in range(SMALLEST_SHARE):
+        smaller = -(-sizes[-1] // 2)
+        if smaller < 64:
+            break
+        sizes.append(smaller)
+    return tuple(sizes)
+
+
+def _stale_rates(state: State, raw_field) -> Rates:
+    """The state's own rates, as a substep without active particles returns them."""
+    return Rates(
+        state.density,
+        state.smoothing_length,
+        state.omega,
+        state.acceleration,
+        state.energy_rate,
+        state.alpha_rate,
+        state.signal_speed,
+        state.magnetic_rate,
+        state.cleaning_rate,
+        state.magnetic_field,
+        state.magnetic_divergence,
+        None,
+        raw_field,
+    )
+
+
+@dataclass(frozen=True)
+class BlockCycle:
+    """One cycle of block timesteps for ``config`` (``timestep_levels`` > 0) and the
+    magnetic ``scheme``; the step that :func:`~jaxspmhd.integration.kdk.make_step`
+    returns for such a configuration.
+
+    ``cycle(state, params, nbr, aux, t_stop, rebuild)`` is what the loops call
+    (:func:`~jaxspmhd.integration.rebuilds.step_rebuilding`): ``rebuild(aux, x, h)``
+    gives a list at the substep's positions when the current one does not cover them.
+    Calling the object as a step, ``(state, params, nbr, t_stop)``, runs the cycle on
+    ``nbr`` alone and refuses it (``list_valid`` False) at the first substep that ``nbr``
+    does not cover.
+    """
+
+    config: Config
+    scheme: Any
+
+    def __call__(self, state: State, params: Params, nbr: NeighbourList, t_stop):
+        return self.cycle(state, params, nbr, None, t_stop, None)[0]
+
+    def cycle(self, state: State, params: Params, nbr, aux, t_stop, rebuild):
+        """Returns (the cycle's :class:`StepResult`, the list in use, ``aux``)."""
+        config, scheme = self.config, self.scheme
+        if state.collisionless is not None:
+            raise ValueError(
+                "timestep_levels > 0 does not support collisionless particles yet "
+                "(use timestep_levels=0 with a live halo)"
+            )
+        levels = config.timestep_levels
+        substeps = 2**levels
+        box, support = config.box, config.kernel.support
+        n = state.n_particles
+        dtype = state.position.dtype
+        remaining = t_stop - state.time
+        lands = 0.5 * state.dt * substeps >= remaining
+        base = jnp.where(lands, remaining / substeps, 0.5 * state.dt)
+        t_end = jnp.where(lands, t_stop, state.time + substeps * base)
+        dt_own = particle_timestep(
+            params, state.smoothing_length, state.signal_speed, state.acceleration
+        )
+        bins = limited_bins(timestep_bins(dt_own, base, levels), nbr, levels)
+        sizes = capacities(n, config.timestep_design)
+        if rebuild is None:
+            rebuild = lambda a, x, h: (nbr, a)  # noqa: E731
+
+        def rates_of(predicted: State, nbr, active, raw, t_sub) -> Rates:
+            count = jnp.sum(active.astype(jnp.int32))
+
+            def full(p, nbr):
+                return compute_rates(config, params, p, nbr, t_sub, scheme)
+
+            def compacted(size):
+                def branch(p, nbr):
+                    rows = jnp.nonzero(active, size=size, fill_value=n)[0]
+                    return compute_rates(
+                        config,
+                        params,
+                        p,
+                        nbr,
+                        t_sub,
+                        scheme,
+                        rows=rows.astype(jnp.int32),
+                        raw_field=raw,
+                    )
+
+                return branch
+
+            branches = [lambda p, nbr: _stale_rates(p, raw), full]
+            branches += [compacted(size) for size in sizes[1:]]
+            # 0: nothing active; else the smallest capacity that holds the active set
+            index = jnp.where(
+                count == 0, 0, sum((count <= size).astype(jnp.int32) for size in sizes)
+            )
+            return lax.switch(index, branches, predicted, nbr)
+
+        def substep(s, carry):
+            current, raw, bins, nbr, aux, ok = carry
+            period = jnp.left_shift(jnp.int32(1), bins)
+            elapsed = s + 1 - (s // period) * period
+            active = elapsed == period
+            tau = elapsed.astype(dtype) * base
+            half = 0.5 * period.astype(dtype) * base
+            t_sub = jnp.where(s + 1 == substeps, t_end, state.time + (s + 1) * base)
+            v_half = current.velocity + half[:, None] * current.acceleration
+            x_new = box.wrap(current.position + base * v_half)
+            predicted = current.replace(
+                position=x_new,
+                velocity=current.velocity + tau[:, None] * current.acceleration,
+                internal_energy=current.internal_energy + tau * current.energy_rate,
+                viscosity_alpha=current.viscosity_alpha + tau * current.alpha_rate,
+                magnetic=current.magnetic + tau[:, None] * current.magnetic_rate,
+                cleaning=current.cleaning + tau * current.cleaning_rate,
+            )
+
+            def attempt(i, tried):
+                # Attempt 0 on the list (rebuilt first if the drift leaves it); attempt
+                # 1, only if h then outgrew it, on a list rebuilt at the grown h. A loop
+                # of two, so the rates are traced once.
+                rates, nbr, aux, valid = tried
+
+                def take(nbr, aux):
+                    h_build = jnp.where(
+                        i == 0,
+                        current.smoothing_length,
+                        jnp.maximum(rates.smoothing_length, current.smoothing_length),
+                    )
+                    fresh = is_valid(nbr, x_new, h_build, box, support) & (i == 0)
+                    nbr, aux = lax.cond(
+                        fresh,
+                        lambda n_, a: (n_, a),
+                        lambda n_, a: rebuild(a, x_new, h_build),
+                        nbr,
+                        aux,
+                    )
+                    new_rates = rates_of(predicted, nbr, active, raw, t_sub)
+                    h = jnp.where(
+                        active, new_rates.smoothing_length, current.smoothing_length
+                    )
+                    return new_rates, nbr, aux, is_valid(nbr, x_new, h, box, support)
+
+                return lax.cond(valid, lambda n_, a: (rates, n_, a, valid), take, nbr, aux)
+
+            rates, nbr, aux, valid = lax.fori_loop(
+                0, 2, attempt, (_stale_rates(predicted, raw), nbr, aux, jnp.asarray(False))
+            )
+            updated = kicked(current, v_half, half, rates)
+            new = current.replace(
+                position=x_new,
+                **{
+                    name: jnp.where(
+                        active.reshape(active.shape + (1,) * (value.ndim - 1)),
+                        value,
+                        getattr(current, name),
+                    )
+                    for name, value in updated.items()
+                },
+            )
+            dt_new = particle_timestep(
+                params, new.smoothing_length, new.signal_speed, new.acceleration
+            )
+            wanted = jnp.minimum(bins, timestep_bins(dt_new, base, levels))
+            wanted = jnp.where(active, wanted, bins)
+            # the limiter's pass over the list only when a particle moved down a bin
+            lowered = lax.cond(
+                jnp.any(wanted < bins),
+                lambda w: jnp.minimum(w, neighbour_min(w, nbr) + LIMITER_BINS),
+                lambda w: w,
+                wanted,
+            )
+            raw = jnp.where(active[:, None], rates.raw_magnetic_field, raw)
+            return new, raw, jnp.where(active, lowered, bins), nbr, aux, ok & valid
+
+        def kicked(current: State, v_half, half, rates: Rates) -> dict:
+            """The fields of every particle as if active: the closing half kick with the
+            new rates, and those rates."""
+            alpha = current.viscosity_alpha + half * (current.alpha_rate + rates.alpha_rate)
+            if config.viscosity_switch:
+                alpha = jnp.clip(alpha, params.alpha_min, params.alpha)
+            else:
+                alpha = viscosity_alpha(config, params, current)
+            return dict(
+                velocity=v_half + half[:, None] * rates.acceleration,
+                internal_energy=current.internal_energy
+                + half * (current.energy_rate + rates.energy_rate),
+                viscosity_alpha=alpha,
+                magnetic=current.magnetic
+                + half[:, None] * (current.magnetic_rate + rates.magnetic_rate),
+                cleaning=current.cleaning
+                + half * (current.cleaning_rate + rates.cleaning_rate),
+                **rate_fields(rates),
+            )
+
+        def guarded(s, carry):
+            # after a substep the list could not cover, the rest are skipped
+            return lax.cond(carry[-1], lambda c: substep(s, c), lambda c: c, carry)
+
+        # The unsmoothed B of every particle at the cycle's start, which the active
+        # particles' field loops read where a neighbour is not active.
+        held = Density(state.density, state.smoothing_length, state.omega, state.omega)
+        raw = scheme.field(config, params, state, held, nbr).raw_field
+        current, _, _, nbr, aux, ok = lax.fori_loop(
+            0, substeps, guarded, (state, raw, bins, nbr, aux, jnp.asarray(True))
+        )
+        final = current.replace(
+            time=t_end,
+            step=state.step + 1,
+            dt=timestep(
+                params, current.smoothing_length, current.signal_speed, current.acceleration
+            ),
+        )
+        finite = all_finite(final)
+        kept = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), final, state)
+        return StepResult(kept, ok, finite), nbr, aux
