@@ -126,3 +126,64 @@ def test_block_steps_keep_energy_and_follow_the_global_run(cloud_runs):
     assert drift_block < 2.0 * drift_global
     assert momentum < 2e-4
     assert rho_diff < 4e-3
+
+
+def test_unsupported_block_runs_are_refused_in_one_line():
+    from jaxspmhd import build_setup
+    from jaxspmhd.cli import main
+    from jaxspmhd.core.state import Collisionless
+    from jaxspmhd.core.validation import InputError, check_state
+
+    setup = build_setup("sound-wave", n=8, timestep_levels=2)
+    zeros = jnp.zeros((4, 3))
+    dark = Collisionless(zeros, zeros, jnp.ones(4), zeros, jnp.arange(4))
+    with pytest.raises(InputError, match="timestep_levels=2 does not support collision"):
+        check_state(setup.state.replace(collisionless=dark), setup.config)
+    with pytest.raises(ValueError, match="kinematic run has one global step"):
+        Config(timestep_levels=2, prescribed_velocity=lambda x, t, p: x)
+    assert main(["run", "sod", "--set", "timestep_levels=13", "--quiet"]) == 2
+    assert main(["run", "sod", "--set", "timestep_design=sorted", "--quiet"]) == 2
+
+
+def test_traced_block_run_equals_the_host_driver():
+    """A sound wave under block steps (2 levels) through ``simulate`` (lists rebuilt in
+    the traced loop) and through the driver (host lists between jitted chunks): the
+    same cycles, equal to round-off."""
+    import jax
+
+    import jaxspmhd as jsm
+    from jaxspmhd.integration.simulate import Capacities
+
+    setup = jsm.build_setup(
+        "sound-wave",
+        n=12,
+        amplitude=0.05,
+        t_end=0.1,
+        skin=0.01,
+        dtype="float64",
+        n_outputs=2,
+        timestep_levels=2,
+    )
+    host = jsm.run(setup, progress=False)
+    capacities = Capacities.for_state(setup.config, setup.state)
+    result = jax.jit(
+        lambda state, params: jsm.simulate(
+            setup.config,
+            setup.scheme,
+            state,
+            params,
+            setup.output_times[1:],
+            capacities=capacities,
+            max_steps=host.steps,
+        )
+    )(setup.state, setup.params)
+    assert int(result.state.step) == host.steps
+    assert int(result.flags.rebuilds) > 1
+    for name in ("position", "velocity", "density", "internal_energy"):
+        np.testing.assert_allclose(
+            getattr(result.state, name),
+            getattr(host.state, name),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=name,
+        )

@@ -21,7 +21,8 @@ driver and the traced run are those of global steps.
   whose step ends with the substep are active: their rates are computed on the fields
   of all particles predicted to that time (q_i + tau_i dq_i/dt, tau_i the time since
   particle i's step began, as the global step predicts v, u and the field), with the
-  inactive particles' density, h and Omega held from their last update. Each active
+  inactive particles' density, h and Omega, and the vector potential's unsmoothed B
+  (evaluated for all at the cycle's start), held from their last update. Each active
   particle takes the closing kick of its step and the opening kick of the next (KDK,
   :mod:`~jaxspmhd.integration.kdk`, with its own Delta_i), and may move to a smaller
   bin (its new dt_i, two above its neighbours); it moves to a larger one only at the
@@ -31,6 +32,10 @@ driver and the traced run are those of global steps.
   holds them (``lax.switch``; the density and force loops run over those rows only,
   :class:`~jaxspmhd.neighbours.lists.ActiveRows`), ``"masked"`` computes every particle
   and keeps the active ones' rates. A substep with no active particle computes nothing.
+  Each capacity is a compiled branch, so a new list shape costs several global-step
+  compilations; the driver grows the rows of block runs by an eighth at a time.
+- An active particle's pair force is not returned to its inactive neighbours within
+  the substep, so momentum is kept only to the integration error, not to round-off.
 
 Not supported: collisionless particles (their gravity-only steps are not binned yet)
 and kinematic runs (one global step; ``Config`` refuses them). Under ``jax.vmap`` over

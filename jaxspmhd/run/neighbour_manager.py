@@ -63,7 +63,9 @@ class NeighbourManager:
             if spill > n // 2:
                 # The rows grow to the length the counts now call for
                 # (neighbours.row_capacity), by at least one step of 4.
-                self.capacity = max(search(None, None).capacity, nbr.capacity + 4)
+                self.capacity = max(
+                    search(None, None).capacity, nbr.capacity + self._row_step()
+                )
                 continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
@@ -125,9 +127,17 @@ class NeighbourManager:
         outgrew the shapes at positions no host build saw (within a cycle of block
         timesteps, whose substeps rebuild the list at their own positions)."""
         if self.capacity is not None:
-            self.capacity += 8
+            self.capacity += max(8, self._row_step())
         if self.extra_capacity is not None:
             self.extra_capacity *= 2
+
+    def _row_step(self) -> int:
+        """The least growth of the rows: 4, or an eighth of them under block timesteps,
+        whose step compiles one branch per active-set capacity, so each new shape
+        costs several times a global step's compilation (docs/performance.md)."""
+        if self.config.timestep_levels and self.capacity is not None:
+            return max(4, self.capacity // 8)
+        return 4
 
     def widen_skin(self) -> None:
         self.skin *= 1.5
