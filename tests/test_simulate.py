@@ -80,11 +80,16 @@ def test_run_rebuilds_its_list_and_reaches_every_output_time():
     [
         ("sound-wave", {"n": 12, "amplitude": 0.05, "t_end": 0.1, "skin": 0.01}),
         ("roberts-flow", {**ROBERTS, "t_end": 0.012}),
+        (
+            "sound-wave",
+            {"n": 12, "amplitude": 0.05, "t_end": 0.1, "skin": 0.01, "timestep_levels": 2},
+        ),
     ],
 )
 def test_traced_run_equals_the_host_driver(problem, options):
     """The same run through the command-line driver's host loop (numba lists rebuilt
-    between jitted chunks, the same adaptive dt): equal to round-off."""
+    between jitted chunks, the same adaptive dt): equal to round-off; also under block
+    timesteps (2 levels), whose cycles rebuild the list at their substeps."""
     setup = jsm.build_setup(problem, **{"dtype": "float64", "n_outputs": 2, **options})
     host = jsm.run(setup, progress=False)
     capacities = Capacities.for_state(setup.config, setup.state)
