@@ -175,3 +175,29 @@ def test_epicyclic_frequency_of_the_halo_alone_is_hernquists():
     km_s = galaxy.KM_S_CM_S / galaxy.GALACTIC.velocity_cm_s
     assert galaxy.toomre_q(radii, 30 * km_s).min() > 1.5
     assert galaxy.toomre_q(radii, 10 * km_s).min() < 0.6
+
+
+@pytest.mark.parametrize("scheme", ["direct-induction", "vector-potential"])
+def test_uniform_seed_is_b_x_everywhere(scheme):
+    """``seed=uniform-x``: direct induction starts from B = b0 x_hat exactly; the vector
+    potential from the SPH curl of A_z = b0 y on the unrelaxed 300-particle sample,
+    along x with a mean of 1.376 b0 in the disk (the curl's error on disordered
+    particles, measured) and transverse components of 0.10 b0 rms."""
+    from jaxspmhd.core.units import GALACTIC
+
+    b0 = GALACTIC.gauss_to_code(galaxy.B_RING_GAUSS)
+    setup = build_setup(
+        "galaxy", n=300, relax=0.0, seed="uniform-x", scheme=scheme, dtype="float64"
+    )
+    state = Run(setup, None, progress=False).steps(0)
+    b = np.asarray(state.magnetic_field) / b0
+    x = np.asarray(state.position)
+    disk = (np.hypot(x[:, 0], x[:, 1]) < 15) & (np.abs(x[:, 2]) < 1)
+    mean_x = b[disk, 0].mean()
+    transverse = np.sqrt(np.mean(b[disk, 1:] ** 2))
+    print(f"{scheme}: mean B_x / b0 {mean_x:.3f}, rms B_y, B_z / b0 {transverse:.3f}")
+    if scheme == "direct-induction":
+        np.testing.assert_allclose(b, np.tile([1.0, 0.0, 0.0], (len(b), 1)), atol=1e-12)
+    else:
+        assert 1.2 < mean_x < 1.55
+        assert transverse < 0.2

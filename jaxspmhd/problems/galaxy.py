@@ -16,7 +16,9 @@ same ``softening`` (a core, not a cusp). The disk rotates with v_phi = sqrt(R |g
 from the gravity of the halo and the gas at the particles themselves (the pressure
 support, (c_s / v_phi)^2 of it or about 4%, is left to the relaxation). The field is
 the paper's ring, B_phi = b0 = 1e-12 G for ``ring_inner`` < R < ``ring_outer``
-through A_z as in the rotating disk (Sect. 3.1), with the paper's eta = 6e24 cm^2/s.
+through A_z as in the rotating disk (Sect. 3.1), with the paper's eta = 6e24 cm^2/s;
+``seed=uniform-x`` seeds B_x = b0 everywhere instead (A_z = b0 y; the box is open, so A
+needs no periodic part).
 As in the paper, the galaxy first relaxes without a field (``relax``, default 0.2 Gyr:
 hydrodynamics and gravity, a run of its own before the set-up is returned); the ring
 is then seeded on the relaxed particles and the clock restarts at t = 0. ``relax=0``
@@ -77,6 +79,12 @@ class GalaxyOptions:
     )
     ring_inner: float = option(float, 4.0, "inner radius of the B_phi ring (kpc)", low=0.0)
     ring_outer: float = option(float, 12.0, "outer radius of the B_phi ring (kpc)", low=0.0)
+    seed: str = option(
+        str,
+        "ring",
+        "the seed field: the B_phi ring, or B_x uniform everywhere (both 1e-12 G)",
+        choices=("ring", "uniform-x"),
+    )
     lorentz: bool = option(bool, True, "the Lorentz force (false: kinematic field)")
     random_seed: int = option(int, 0, "seed of the particle sampling", low=0)
     relax: float = option(
@@ -352,15 +360,35 @@ def build(options) -> Setup:
         state = state.replace(collisionless=live_halo(options, len(x)))
     b0 = GALACTIC.gauss_to_code(B_RING_GAUSS)
     inner, outer = float(options["ring_inner"]), float(options["ring_outer"])
+    if options["seed"] == "uniform-x":
+        potential, field = uniform_potential, uniform_field
+    else:
+        potential = lambda p, b: ring_potential(p, b, inner, outer)  # noqa: E731
+        field = lambda p, b: ring_field(p, b, inner, outer)  # noqa: E731
     return make_setup(
         state,
         config,
         options,
-        vector_potential=lambda p: ring_potential(p, b0, inner, outer),
-        magnetic_field=lambda p: ring_field(p, b0, inner, outer),
+        vector_potential=lambda p: potential(p, b0),
+        magnetic_field=lambda p: field(p, b0),
         extra_diagnostics=disk_diagnostics(b0, None if live else halo, gravity),
         units=GALACTIC,
     )
+
+
+def uniform_potential(position, b0: float):
+    """A = b0 y z_hat (numpy, (N, 3)), whose curl is the uniform B = b0 x_hat (the
+    paper's alternative seed, Sect. 4.1)."""
+    a = np.zeros_like(position, dtype=np.float64)
+    a[:, 2] = b0 * position[:, 1]
+    return a
+
+
+def uniform_field(position, b0: float):
+    """B = b0 x_hat (N, 3), the curl of :func:`uniform_potential`."""
+    b = np.zeros_like(position, dtype=np.float64)
+    b[:, 0] = b0
+    return b
 
 
 PROBLEM = Problem(
