@@ -62,7 +62,12 @@ from jaxspmhd.integration.rates import (
     timestep,
     viscosity_alpha,
 )
-from jaxspmhd.neighbours.lists import NeighbourList, is_valid, neighbour_min
+from jaxspmhd.neighbours.lists import (
+    NeighbourList,
+    covering_list,
+    is_valid,
+    neighbour_min,
+)
 from jaxspmhd.sph.operators import Density
 
 LIMITER_BINS = 2  # a particle at most two bins (a factor 4 in dt) above its neighbours
@@ -222,13 +227,8 @@ class BlockCycle:
                         current.smoothing_length,
                         jnp.maximum(rates.smoothing_length, current.smoothing_length),
                     )
-                    fresh = is_valid(nbr, x_new, h_build, box, support) & (i == 0)
-                    nbr, aux = lax.cond(
-                        fresh,
-                        lambda n_, a: (n_, a),
-                        lambda n_, a: rebuild(a, x_new, h_build),
-                        nbr,
-                        aux,
+                    nbr, aux = covering_list(
+                        nbr, aux, x_new, h_build, box, support, rebuild, i == 0
                     )
                     new_rates = rates_of(predicted, nbr, active, raw, t_sub)
                     h = jnp.where(

@@ -28,7 +28,7 @@ from jaxspmhd.integration.loops import (
     REACHED_T_STOP,
     RUNNING,
 )
-from jaxspmhd.neighbours.lists import NeighbourList, is_valid
+from jaxspmhd.neighbours.lists import NeighbourList, covering_list
 
 Rebuild = Callable[[Any, jax.Array, jax.Array], tuple[NeighbourList, Any]]
 
@@ -57,14 +57,7 @@ def step_rebuilding(
     x_new = drifted_positions(config, params, state, t_stop)
 
     def attempt(nbr, aux, h_build, force):
-        fresh = is_valid(nbr, x_new, h_build, box, support) & ~force
-        nbr, aux = lax.cond(
-            fresh,
-            lambda n, a: (n, a),
-            lambda n, a: rebuild(a, x_new, h_build),
-            nbr,
-            aux,
-        )
+        nbr, aux = covering_list(nbr, aux, x_new, h_build, box, support, rebuild, ~force)
         return step(state, params, nbr, t_stop), nbr, aux
 
     result, nbr, aux = attempt(nbr, aux, state.smoothing_length, jnp.asarray(False))

@@ -356,6 +356,29 @@ def is_valid(nbr: NeighbourList, position, smoothing_length, box: Box, support: 
     return jnp.all(growth + d + jnp.max(d) <= nbr.skin_length)
 
 
+def covering_list(
+    nbr: NeighbourList,
+    aux,
+    position,
+    smoothing_length,
+    box: Box,
+    support: float,
+    rebuild,
+    reuse=True,
+):
+    """The list if it covers ``position`` at ``smoothing_length`` (:func:`is_valid`)
+    and ``reuse`` holds, else ``rebuild(aux, position, smoothing_length)``: a traced
+    choice (``lax.cond``) that returns (list, aux) either way."""
+    keep = is_valid(nbr, position, smoothing_length, box, support) & reuse
+    return jax.lax.cond(
+        keep,
+        lambda n, a: (n, a),
+        lambda n, a: rebuild(a, position, smoothing_length),
+        nbr,
+        aux,
+    )
+
+
 def neighbour_min(values, nbr: NeighbourList):
     """(N,) the smallest of ``values`` (N,) over each particle and its listed
     neighbours, the overflow pairs included (padded ids read the particle itself)."""

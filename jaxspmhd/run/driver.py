@@ -321,7 +321,8 @@ def _progress_bar(enabled: bool, t_end: float, t_start: float):
 
 
 def _update_bar(bar, state: State, rate: float):
-    bar.n = float(state.time)
+    # float32 times can end a rounding past t_end; the bar stops at its total
+    bar.n = min(float(state.time), bar.total)
     bar.set_postfix_str(
         f"step={int(state.step)} dt={float(state.dt):.3g} updates/s={rate:.3g}",
         refresh=False,
