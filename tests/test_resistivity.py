@@ -1,8 +1,10 @@
 """Artificial resistivity, its switch and the cleaning energy of direct induction."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from jaxspmhd import (
     Box,
@@ -14,7 +16,7 @@ from jaxspmhd import (
     build_neighbour_list,
     build_setup,
 )
-from jaxspmhd.integration import compute_rates, density_of
+from jaxspmhd.integration import compute_rates, density_of, timestep
 from jaxspmhd.problems.base import Setup, make_state
 from jaxspmhd.run.diagnostics import global_diagnostics
 
@@ -81,6 +83,81 @@ def test_resistivity_vanishes_without_relative_motion():
     on = rates(DirectInduction(resistivity=True), state)
     off = rates(DirectInduction(resistivity=False), state)
     np.testing.assert_allclose(on.magnetic_rate, off.magnetic_rate, rtol=0, atol=1e-12)
+
+
+def resistive_jacobian_bound(state, config, params, iterations=40):
+    """The largest |eigenvalue| of d(dB/dt)/dB of direct induction's resistivity alone
+    (the rates with it on minus off, linear in B without the switch), by power
+    iteration on forward-mode products, and the rates with it on and off."""
+    on_scheme = DirectInduction(resistivity=True)
+    off_scheme = DirectInduction(resistivity=False)
+    nbr = build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, skin=1.0
+    )
+
+    def resistive(s, b):
+        s = s.replace(magnetic=b)
+        on = compute_rates(config, params, s, nbr, 0.0, on_scheme)
+        off = compute_rates(config, params, s, nbr, 0.0, off_scheme)
+        return on.magnetic_rate - off.magnetic_rate
+
+    product = jax.jit(
+        lambda s, v: jax.jvp(lambda b: resistive(s, b), (s.magnetic,), (v,))[1]
+    )
+    v = jnp.asarray(np.random.default_rng(3).normal(size=state.magnetic.shape))
+    lam = 0.0
+    for _ in range(iterations):
+        jv = product(state, v / jnp.linalg.norm(v))
+        lam, v = float(jnp.linalg.norm(jv)), jv
+    on = compute_rates(config, params, state, nbr, 0.0, on_scheme)
+    off = compute_rates(config, params, state, nbr, 0.0, off_scheme)
+    return lam, on, off
+
+
+def core_in_envelope(n_core=400, n_envelope=200, core_radius=0.03, seed=7):
+    """Equal-mass cold gas: a dense core inside a sparse envelope (density contrast
+    about 1e4 with large-h envelope particles reaching into the core, as the medium
+    around a galaxy's centre), rotating with a flat curve of speed 1 (c = 0.01)."""
+    rng = np.random.default_rng(seed)
+
+    def ball(n, radius):
+        x = rng.normal(size=(n, 3))
+        x /= np.linalg.norm(x, axis=1)[:, None]
+        return x * radius * rng.random(n)[:, None] ** (1 / 3)
+
+    rel = np.concatenate([ball(n_core, core_radius), ball(n_envelope, 1.0)])
+    radius = np.linalg.norm(rel[:, :2], axis=1)[:, None]
+    v = np.stack([-rel[:, 1], rel[:, 0], np.zeros(len(rel))], 1) / np.maximum(radius, 0.05)
+    h = 0.5 * cKDTree(rel).query(rel, 40)[0][:, -1]
+    n = len(rel)
+    state = make_state(
+        rel + 2.0, v, np.full(n, 1.0 / n), np.full(n, 1e-4), h, dtype="float64"
+    )
+    state = state.replace(magnetic=jnp.asarray(rng.normal(size=(n, 3))))
+    box = Box(lower=(0, 0, 0), size=(4, 4, 4), periodic=(False, False, False))
+    return state, Config(box=box)
+
+
+def test_timestep_keeps_the_resistivity_inside_the_stability_region():
+    """Where a dense core meets large-h envelope particles moving across it, the
+    resistivity's pair coefficients carry rho_a / rho_b^2 and its diffusion rate
+    exceeds what C_cour h / (c + beta |v_ab . r_hat|) resolves: dt times the largest
+    eigenvalue of its Jacobian (power iteration) is 3.6 there, past 2, the bound of the
+    predictor-corrector on a diffusion (the galaxy's centre blew up so). The step of
+    particle_timestep, dt <= 2 C_cour / D with D = rho_a sum_b |c_ab|, keeps it
+    below (measured 0.600 = 2 C_cour: the largest eigenvalue is the largest D)."""
+    state, config = core_in_envelope()
+    params = Params().astype("float64")
+    lam, on, off = resistive_jacobian_bound(state, config, params)
+    dt_on = float(timestep(params, on.smoothing_length, on.signal_speed, on.acceleration))
+    dt_off = float(
+        timestep(params, off.smoothing_length, off.signal_speed, off.acceleration)
+    )
+    print(
+        f"lambda_max {lam:.4g}: dt lambda {dt_on * lam:.3f}, hydro step {dt_off * lam:.3f}"
+    )
+    assert dt_off * lam > 2.0
+    assert dt_on * lam < 2.0
 
 
 def test_vector_potential_resistivity_balances_heating_to_leading_order():

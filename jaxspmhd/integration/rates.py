@@ -181,6 +181,13 @@ def compute_rates(
     )
     if config.eos == "adiabatic":
         du = du + induction.heating
+    signal_speed = hydro.signal_speed
+    if induction.resistive_rate is not None:
+        # the speed for which C_cour h / v_sig = 2 C_cour / D: the explicit resistivity
+        # stays stable where a flow shears faster than sound across a kernel
+        signal_speed = jnp.maximum(
+            signal_speed, 0.5 * dens.smoothing_length * induction.resistive_rate
+        )
     return Rates(
         dens.density,
         dens.smoothing_length,
@@ -188,7 +195,7 @@ def compute_rates(
         acc,
         du,
         alpha_rate,
-        hydro.signal_speed,
+        signal_speed,
         induction.magnetic_rate,
         induction.cleaning_rate,
         field.force_field,
@@ -208,7 +215,9 @@ def timestep(params: Params, smoothing_length, signal_speed, acceleration):
 
 def particle_timestep(params: Params, smoothing_length, signal_speed, acceleration):
     """(N,) each particle's own dt: the smallest of C_cour h / v_sig,
-    C_force sqrt(h / |a|) and, for eta > 0, C_cour h^2 / eta."""
+    C_force sqrt(h / |a|) and, for eta > 0, C_cour h^2 / eta. With the artificial
+    resistivity v_sig is at least h D / 2, D its diagonal rate
+    (:func:`~jaxspmhd.schemes.base.resistive_pair`): dt <= 2 C_cour / D."""
     acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
     tiny = jnp.finfo(acc.dtype).tiny
     dt = jnp.minimum(

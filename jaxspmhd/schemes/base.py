@@ -93,6 +93,9 @@ class InductionRates(NamedTuple):
     cleaning_rate: jax.Array  # (N,)
     heating: jax.Array  # (N,) du/dt from the artificial resistivity
     divergence: jax.Array  # (N,) div B of the raw field
+    # (N,) rho_a sum_b |c_ab| of the artificial resistivity (its diagonal rate, which
+    # bounds the explicit step); None without it
+    resistive_rate: jax.Array | None = None
 
 
 class FieldParticle(NamedTuple):
@@ -188,17 +191,20 @@ def diffusion_pair(a, b, geom, q_ab):
 def add_dissipation(rate, params, dens, lap, resistive):
     """The rate of the evolved field (N, 3) with the sums of :func:`diffusion_pair`
     (``lap``) and :func:`resistive_pair` (``resistive``) added where they were summed
-    (None: not), and the heating they give: (rate, du/dt)."""
+    (None: not), the heating they give and the resistivity's diagonal rate
+    rho_a sum_b |c_ab| (None without it): (rate, du/dt, rate or None)."""
     heat = []
     if lap is not None:
         eta = jnp.broadcast_to(params.eta, dens.density.shape)
         rate = rate + (2.0 * eta * dens.density)[:, None] * lap[0]
         heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
+    resistive_rate = None
     if resistive is not None:
         rate = rate + dens.density[:, None] * resistive[0]
         heat.append(resistive[1])
+        resistive_rate = dens.density * resistive[2]
     heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(dens.density)
-    return rate, heating
+    return rate, heating, resistive_rate
 
 
 def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
@@ -210,12 +216,15 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
     the larger fast magnetosonic speed of the pair (``speed="fast"``, Price & Monaghan
     2005, MNRAS 364, 384, Eq. 97: first order, it also diffuses a field jump that the
     flow does not shear, as at a contact). For Q = B the magnetic energy lost equals
-    the heat gained pair by pair.
+    the heat gained pair by pair. The third sum, -c_ab >= 0, gives the diagonal rate
+    D_a = rho_a sum_b |c_ab| that bounds the explicit step (dt D_a < 1 keeps the
+    predictor-corrector stable on this diffusion; the timestep keeps dt <= 2 C_cour /
+    D_a).
 
     ``a`` and ``b`` are the force loop's :class:`~jaxspmhd.sph.hydro.ForceParticle`
     values (B is their ``magnetic_field``, alpha_B their scheme's
     ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b.
-    Returns (sum terms for Q without rho_a, heating)."""
+    Returns (sum terms for Q without rho_a, heating, |c_ab|)."""
     if speed == "fast":
         v_sig = jnp.maximum(a.signal_speed, b.signal_speed)
     else:
@@ -225,7 +234,7 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
     f_b = geom.dw_b * b.inverse_omega_density2
     coeff = 0.5 * b.mass * alpha * v_sig * (f_a + f_b)
     b_ab = a.magnetic_field[:, None] - b.magnetic_field
-    return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0)
+    return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0), -coeff
 
 
 @runtime_checkable

@@ -146,7 +146,7 @@ class DirectInduction:
         induction, psi_grad, div, lap, resistive = sums
         norm = dens.omega * dens.density
         db = -induction / norm[:, None] - dens.density[:, None] * psi_grad
-        db, heating = add_dissipation(db, params, dens, lap, resistive)
+        db, heating, resistive_rate = add_dissipation(db, params, dens, lap, resistive)
         divergence = -div / norm if field.divergence is None else field.divergence
         c_h = params.cleaning_speed * fast
         dw = (
@@ -154,4 +154,4 @@ class DirectInduction:
             - 0.5 * state.cleaning * div_v
             - params.cleaning_damping * c_h * state.cleaning / dens.smoothing_length
         )
-        return InductionRates(db, dw, heating, divergence)
+        return InductionRates(db, dw, heating, divergence, resistive_rate)

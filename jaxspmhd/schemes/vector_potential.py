@@ -232,7 +232,9 @@ class VectorPotential:
         div_a = -div / norm
         # The resistivity's heating comes from the B differences: the Ohmic loss of the
         # same diffusion to leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
-        da, heating = add_dissipation(-rate / norm[:, None], params, dens, lap, resistive)
+        da, heating, resistive_rate = add_dissipation(
+            -rate / norm[:, None], params, dens, lap, resistive
+        )
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v (particles at rest: G x
         # stays).
@@ -246,4 +248,4 @@ class VectorPotential:
         )
         if not self.gauge_cleaning:
             dphi = jnp.zeros_like(dphi)
-        return InductionRates(da, dphi, heating, field.divergence)
+        return InductionRates(da, dphi, heating, field.divergence, resistive_rate)
