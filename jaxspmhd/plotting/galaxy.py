@@ -34,7 +34,7 @@ def history_figure(runs):
                 np.maximum(d[key], 1e-12),
                 marker=marker,
                 ms=3,
-                label=f"{key[5:]} {run.scheme}",
+                label=f"{key[5:]} {run.tag}",
                 **style,
             )
     top.set_ylabel(r"$\langle|B|\rangle_{disk}$ ($10^{-12}$ G)")
@@ -42,7 +42,7 @@ def history_figure(runs):
     top.legend()
     bottom.set_ylabel(r"$\langle|B_i|\rangle_{disk}$ ($10^{-12}$ G)")
     bottom.set_xlabel("t (Gyr)")
-    bottom.legend(ncol=2, fontsize="small")
+    bottom.legend(ncol=2, fontsize="x-small" if len(runs) > 2 else "small")
     fig.suptitle("Isolated galaxy: the disk's field (R < 20 kpc, |z| < 2 kpc)")
     fig.tight_layout()
     return fig

@@ -20,6 +20,20 @@ SCHEME_STYLE = {
     "vector-potential": {"color": "k", "ls": "--"},
     "direct-induction": {"color": "tab:red", "ls": "-"},
 }
+# Further runs of a scheme already drawn (e.g. with and without an option): other
+# shades of the scheme's colour and other dashes, in order.
+REPEAT_STYLES = {
+    "vector-potential": [
+        {"color": "tab:blue", "ls": "-."},
+        {"color": "0.5", "ls": ":"},
+        {"color": "tab:cyan", "ls": "--"},
+    ],
+    "direct-induction": [
+        {"color": "tab:orange", "ls": ":"},
+        {"color": "tab:pink", "ls": "-."},
+        {"color": "tab:brown", "ls": "--"},
+    ],
+}
 
 
 class RunHistory:
@@ -37,9 +51,27 @@ class RunHistory:
         self.scheme = meta.get("scheme") or meta.get("options", {}).get("scheme", "")
         name = self.run_dir.name
         self.label = f"{self.scheme} ({name})" if self.scheme else name
+        self.tag = self.scheme  # the short name in a panel's legend
+        self.repeat = 0  # how many runs of the same scheme come before this one
 
     def style(self, index: int) -> dict:
+        if self.repeat and self.scheme in REPEAT_STYLES:
+            shades = REPEAT_STYLES[self.scheme]
+            return shades[(self.repeat - 1) % len(shades)]
         return SCHEME_STYLE.get(self.scheme, {"color": f"C{index}", "ls": "-"})
+
+
+def distinguish(runs: list[RunHistory]) -> list[RunHistory]:
+    """Give the second and later runs of one scheme their own style, and every run of
+    a repeated scheme its directory's name in the short legend labels."""
+    seen: dict[str, int] = {}
+    for run in runs:
+        run.repeat = seen.get(run.scheme, 0)
+        seen[run.scheme] = run.repeat + 1
+    for run in runs:
+        if seen.get(run.scheme, 0) > 1:
+            run.tag = f"{run.scheme} ({run.run_dir.name})"
+    return runs
 
 
 def rotating_disk_figure(runs: list[RunHistory]):
@@ -57,7 +89,7 @@ def rotating_disk_figure(runs: list[RunHistory]):
                 np.maximum(d[key] / b_phi0, 1e-12),
                 marker=marker,
                 ms=3,
-                label=f"{key[5:]} {run.scheme}",
+                label=f"{key[5:]} {run.tag}",
                 **style,
             )
     ratios = [r.columns["mean_B"] / r.columns["mean_B"][0] for r in runs]
@@ -179,7 +211,7 @@ def compare_runs(run_dirs, out=None) -> Path:
     """One figure overlaying the diagnostics of ``run_dirs`` (the same problem; for a
     shock tube, the final profiles), written
     to ``out`` (default ``compare_PROBLEM.png`` beside the first run directory)."""
-    runs = [RunHistory(d) for d in run_dirs]
+    runs = distinguish([RunHistory(d) for d in run_dirs])
     problems = sorted({r.problem for r in runs})
     if len(problems) > 1:
         raise ValueError(f"plot --compare: the runs are of different problems: {problems}")

@@ -16,7 +16,8 @@ same ``softening`` (a core, not a cusp). The disk rotates with v_phi = sqrt(R |g
 from the gravity of the halo and the gas at the particles themselves (the pressure
 support, (c_s / v_phi)^2 of it or about 4%, is left to the relaxation). The field is
 the paper's ring, B_phi = b0 = 1e-12 G for ``ring_inner`` < R < ``ring_outer``
-through A_z as in the rotating disk (Sect. 3.1), with the paper's eta = 6e24 cm^2/s;
+through A_z as in the rotating disk (Sect. 3.1), with the paper's eta = 6e24 cm^2/s
+and the artificial resistivity on in both schemes;
 ``seed=uniform-x`` seeds B_x = b0 everywhere instead (A_z = b0 y; the box is open, so A
 needs no periodic part).
 As in the paper, the galaxy first relaxes without a field (``relax``, default 0.2 Gyr:
@@ -124,6 +125,12 @@ SHARED_DEFAULTS = {
     # n = 1000; without it, 2.7-fold (docs/validation.md, "Isolated galaxy").
     "gauge_cleaning": False,
     "galilean": True,
+    # The artificial resistivity (shear signal speed) in both schemes, as the paper
+    # uses "the same switches and the magnetic signal velocity" for the vector
+    # potential as for direct induction. Without it the vector potential's field grows
+    # at the kernel scale (n = 1000, kinematic: 25 times the seed at 0.2 Gyr and 2.7e3
+    # at 0.5, against 1.51 and 1.21 with it; docs/validation.md, "Isolated galaxy").
+    "resistivity": "on",
 }
 
 
