@@ -31,7 +31,7 @@ def history_figure(runs):
         for key, marker in (("disk_B_r", "o"), ("disk_B_phi", ""), ("disk_B_z", "s")):
             bottom.semilogy(
                 d["t"],
-                np.maximum(d[key], 1e-12),
+                np.where(d[key] > 0, d[key], np.nan),  # a component that is 0 at t = 0
                 marker=marker,
                 ms=3,
                 label=f"{key[5:]} {run.tag}",
