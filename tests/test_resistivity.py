@@ -142,10 +142,11 @@ def test_timestep_keeps_the_resistivity_inside_the_stability_region():
     """Where a dense core meets large-h envelope particles moving across it, the
     resistivity's pair coefficients carry rho_a / rho_b^2 and its diffusion rate
     exceeds what C_cour h / (c + beta |v_ab . r_hat|) resolves: dt times the largest
-    eigenvalue of its Jacobian (power iteration) is 3.6 there, past 2, the bound of the
+    eigenvalue of its Jacobian (power iteration) is 3.07 there, past 2, the bound of the
     predictor-corrector on a diffusion (the galaxy's centre blew up so). The step of
     particle_timestep, dt <= 2 C_cour / D with D = rho_a sum_b |c_ab|, keeps it
-    below (measured 0.600 = 2 C_cour: the largest eigenvalue is the largest D)."""
+    below (measured 0.599, about 2 C_cour: the largest eigenvalue is about the largest
+    D)."""
     state, config = core_in_envelope()
     params = Params().astype("float64")
     lam, on, off = resistive_jacobian_bound(state, config, params)
