@@ -109,9 +109,11 @@ def resistive_jacobian_bound(state, config, params, iterations=40):
     for _ in range(iterations):
         jv = product(state, v / jnp.linalg.norm(v))
         lam, v = float(jnp.linalg.norm(jv)), jv
-    on = compute_rates(config, params, state, nbr, 0.0, on_scheme)
-    off = compute_rates(config, params, state, nbr, 0.0, off_scheme)
-    return lam, on, off
+    return (
+        lam,
+        rates(on_scheme, state, params, config),
+        rates(off_scheme, state, params, config),
+    )
 
 
 def core_in_envelope(n_core=400, n_envelope=200, core_radius=0.03, seed=7):

@@ -184,7 +184,8 @@ def compute_rates(
     signal_speed = hydro.signal_speed
     if induction.resistive_rate is not None:
         # the speed for which C_cour h / v_sig = 2 C_cour / D: the explicit resistivity
-        # stays stable where a flow shears faster than sound across a kernel
+        # stays stable where large-h neighbours of a dense core raise D past what the
+        # hydrodynamic step resolves (their 1 / rho_b^2 weights the pair)
         signal_speed = jnp.maximum(
             signal_speed, 0.5 * dens.smoothing_length * induction.resistive_rate
         )
