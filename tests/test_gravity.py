@@ -322,6 +322,43 @@ def test_tree_matches_direct_summation():
     assert momentum < 1e-4  # measured 4.1e-5
 
 
+def test_gravity_of_an_active_set_is_the_full_sum_at_its_rows():
+    """Self-gravity at a block timestep's active rows (ids padded with N): each solver's
+    ``targets`` values equal its full evaluation at those particles, the rates'
+    gravity is zero elsewhere, and the padding (which evaluates particle 0 and is
+    dropped) leaves derivatives finite."""
+    from jaxspmhd import Config, Params
+    from jaxspmhd.gravity import DirectGravity, TreeGravity
+    from jaxspmhd.integration.rates import gravity
+    from jaxspmhd.problems.base import make_state
+
+    x, m = hernquist_cloud(n=600)
+    n = x.shape[0]
+    rows = jnp.concatenate([jnp.arange(3, n, 7), jnp.full(13, n)]).astype(jnp.int32)
+    valid = rows[rows < n]
+    for solver in (DirectGravity(0.05, 2.0, chunk=64), TreeGravity(0.05, 2.0)):
+        full_acc, full_phi = solver(x, m)
+        acc, phi = solver(x, m, targets=valid)
+        np.testing.assert_allclose(acc, full_acc[valid], rtol=1e-12, atol=0)
+        np.testing.assert_allclose(phi, full_phi[valid], rtol=1e-12, atol=0)
+    state = make_state(
+        x, jnp.zeros_like(x), m, jnp.ones(n), jnp.full(n, 0.1), dtype="float64"
+    )
+    config = Config(self_gravity=DirectGravity(0.05, 2.0, chunk=64))
+    params = Params().astype("float64")
+    gas, _ = gravity(config, params, state, 0.0, rows)
+    full, _ = gravity(config, params, state, 0.0)
+    inactive = np.setdiff1d(np.arange(n), np.asarray(valid))
+    np.testing.assert_allclose(gas[valid], full[valid], rtol=1e-12, atol=0)
+    assert np.all(np.asarray(gas)[inactive] == 0.0)
+
+    def work(position):
+        moved = state.replace(position=position)
+        return jnp.sum(gravity(config, params, moved, 0.0, rows)[0] ** 2)
+
+    assert bool(jnp.all(jnp.isfinite(jax.grad(work)(state.position))))
+
+
 def test_tree_gradients_match_finite_differences():
     """grad and jvp through the tree (moments and interactions are differentiable, its
     structure piecewise constant) against central differences, in positions (10

@@ -157,9 +157,9 @@ def test_long_rows_spill_into_flat_list_and_regrow(method):
     assert small.overflowed and int(small.extra_pairs) > 16
     fitted = short_rows(int(small.extra_pairs))
     assert not fitted.overflowed and listed_pairs(fitted) == expected
-    # The manager regrows a small flat list and keeps the rows while the spill stays
-    # below half a pair per particle; beyond that it widens the rows to the length the
-    # counts call for. Either way no pair is lost.
+    # The manager regrows a small flat list and keeps the rows while the counts call
+    # for no longer ones; else it widens the rows to the length they call for. Either
+    # way no pair is lost.
     from jaxspmhd.problems.base import make_state
 
     state = make_state(
@@ -176,12 +176,9 @@ def test_long_rows_spill_into_flat_list_and_regrow(method):
     assert listed_pairs(nbr) == expected
     manager = NeighbourManager(config, capacity=8, extra_capacity=16)
     nbr = manager.build(state)
-    # Grown to what the counts call for, then by steps of 4 until at most half a pair
-    # per particle spills.
-    expected_k = max(row_capacity(counts), 12)
-    while np.maximum(counts - expected_k, 0).sum() > len(x) // 2:
-        expected_k += 4
-    assert nbr.capacity == expected_k
+    # Grown to what the counts call for (at least one step of 4), the flat list
+    # regrown to hold the rest.
+    assert nbr.capacity == max(row_capacity(counts), 12)
     assert not nbr.overflowed and listed_pairs(nbr) == expected
 
 
@@ -343,3 +340,6 @@ def test_row_capacity_follows_the_counts_in_steps_of_four():
     assert row_capacity(np.zeros(10, dtype=int)) == 8
     # Many long rows: K covers them rather than spilling.
     assert row_capacity(np.array([60] * 500 + [76] * 500)) == 80
+    # A few very long rows (sparse particles reaching into a dense core): K follows
+    # the bulk and their pairs spill, 4 slots each against 1000 slots a step of K.
+    assert row_capacity(np.array([60] * 990 + [3000] * 10)) == 64

@@ -1,6 +1,8 @@
 """Self-gravity solvers as static, hashable objects for ``Config.self_gravity``: called
 inside the step as ``solver(position, mass) -> (acceleration (N, 3), potential (N,))``,
-so gravity is part of the traced run (``jit``, ``vmap``, ``grad`` through it)."""
+so gravity is part of the traced run (``jit``, ``vmap``, ``grad`` through it). With
+``targets`` (M,) indices, the values at those particles only, (M, 3) and (M,): a block
+timestep's active set."""
 
 from __future__ import annotations
 
@@ -33,9 +35,15 @@ class DirectGravity:
     def __post_init__(self):
         _check_softening_and_constant(self.softening, self.gravitational_constant)
 
-    def __call__(self, position, mass):
+    def __call__(self, position, mass, targets=None):
+        # O(M N): only the targets' rows are summed
         return direct_gravity(
-            position, mass, self.softening, self.gravitational_constant, chunk=self.chunk
+            position,
+            mass,
+            self.softening,
+            self.gravitational_constant,
+            targets=targets,
+            chunk=self.chunk,
         )
 
 
@@ -63,8 +71,9 @@ class TreeGravity:
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
-    def __call__(self, position, mass):
-        return tree_gravity(
+    def __call__(self, position, mass, targets=None):
+        # the walk covers every particle; the targets' values are taken from it
+        acc, phi = tree_gravity(
             position,
             mass,
             self.softening,
@@ -75,3 +84,6 @@ class TreeGravity:
             far_capacity=self.far_capacity,
             near_capacity=self.near_capacity,
         )
+        if targets is None:
+            return acc, phi
+        return acc[targets], phi[targets]

@@ -61,18 +61,28 @@ def density_of(config: Config, state: State, nbr: NeighbourList, iterations=None
     )
 
 
-def gravity(config: Config, params: Params, state: State, time):
+def gravity(config: Config, params: Params, state: State, time, rows=None):
     """The gravitational accelerations of the gas and of the collisionless particles
     (None without them; each entry None where no gravity acts): the external field
     at each particle, plus the self-gravity of all particles together, gas and
-    collisionless, from one call of the solver on both sets."""
+    collisionless, from one call of the solver on both sets.
+
+    ``rows`` (M,) gas ids padded with N (a block timestep's active set, without
+    collisionless particles): self-gravity at those particles only, zero elsewhere."""
     dark = state.collisionless
     gas = dark_acc = None
     if config.external_acceleration is not None:
         gas = config.external_acceleration(state.position, time, params)
         if dark is not None:
             dark_acc = config.external_acceleration(dark.position, time, params)
-    if config.self_gravity is not None:
+    if config.self_gravity is not None and rows is not None and dark is None:
+        n = state.n_particles
+        # padding targets particle 0 (finite values, derivatives included), then dropped
+        targets = jnp.where(rows < n, rows, 0)
+        at_rows = config.self_gravity(state.position, state.mass, targets=targets)[0]
+        own = jnp.zeros_like(state.position).at[rows].set(at_rows, mode="drop")
+        gas = own if gas is None else gas + own
+    elif config.self_gravity is not None:
         both = config.self_gravity(*state.all_particles("position", "mass"))[0]
         own = both[: state.n_particles]
         if dark is not None:
@@ -156,7 +166,7 @@ def compute_rates(
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
-    gas_gravity, dark_gravity = gravity(config, params, state, time)
+    gas_gravity, dark_gravity = gravity(config, params, state, time, rows)
     if gas_gravity is not None:
         acc = acc + gas_gravity
     if config.viscosity_switch:

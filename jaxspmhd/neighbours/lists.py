@@ -315,9 +315,10 @@ def row_capacity(
     A padded slot costs one pair evaluation whether used or not; a spilled pair costs
     about ``spill_cost`` of them (its own gather and a segment sum). The pair loops cost
     in proportion to K, so K follows the counts in steps of 4 instead of rounding up
-    with a blanket margin (the measured costs are in docs/performance.md). The row
-    never spills more than half a pair per particle (the limit of
-    :class:`~jaxspmhd.run.neighbour_manager.NeighbourManager`)."""
+    with a blanket margin (the measured costs are in docs/performance.md). Nothing else
+    bounds the spill: where a few rows are very long (sparse particles whose
+    gather-scatter rows reach into a dense core), K follows the bulk and the long rows'
+    pairs go to the flat list, which the cost model prices."""
     if len(counts) == 0:
         return multiple
     top = int(counts.max())
@@ -327,17 +328,7 @@ def row_capacity(
     first_above = np.searchsorted(sorted_counts, candidates, side="right")
     spilled = tail[first_above] - candidates * (len(counts) - first_above)
     cost = len(counts) * candidates + spill_cost * spilled
-    best = int(np.argmin(cost))
-    chosen = int(candidates[best]) + headroom * multiple
-    limit = len(counts) // 2
-    # chosen is candidate best + headroom (past the last one nothing spills)
-    beyond = spilled[best + headroom] if best + headroom < len(candidates) else 0
-    if beyond > limit:
-        # Bimodal counts (a shock tube's two lattices) can make the cheapest K spill
-        # more than half a pair per particle, where NeighbourManager grows the rows:
-        # take the shortest row that spills no more than that, in one search.
-        chosen = int(candidates[int(np.flatnonzero(spilled <= limit)[0])])
-    return chosen
+    return int(candidates[int(np.argmin(cost))]) + headroom * multiple
 
 
 def grown_capacity(required: int, multiple: int = 8) -> int:

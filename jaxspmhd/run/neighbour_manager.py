@@ -41,9 +41,10 @@ class NeighbourManager:
 
     def build(self, state: State, t_stop=None) -> NeighbourList:
         """A list for ``state`` with the manager's shapes. Shapes change (and the step
-        recompiles) only when the spilled pairs outgrow the flat list or exceed half a
-        pair per particle (then the rows grow to the length the counts call for), so a
-        deforming flow settles on one shape after a few builds.
+        recompiles) only when the spilled pairs outgrow the flat list: then the rows
+        grow to the length the counts now call for (neighbours.row_capacity) if that
+        is longer, and the flat list grows otherwise, so a deforming flow settles on
+        one shape after a few builds.
 
         With ``t_stop`` (and the manager's ``predict(state, t_stop)``, the next step's
         drift), the list is built at the positions where the next step evaluates its
@@ -60,18 +61,16 @@ class NeighbourManager:
         while True:
             nbr = search(self.capacity, self.extra_capacity)
             spill = int(nbr.extra_pairs)
-            if spill > n // 2:
-                # The rows grow to the length the counts now call for
-                # (neighbours.row_capacity), by at least one step of 4.
-                self.capacity = max(
-                    search(None, None).capacity, nbr.capacity + self._row_step()
-                )
-                continue
+            if nbr.overflowed and self.capacity is not None:
+                best = search(None, None).capacity
+                if best > self.capacity:
+                    self.capacity = max(best, self.capacity + self._row_step())
+                    continue
             self.capacity = nbr.capacity
             if nbr.overflowed or self.extra_capacity is None:
-                # Room for the spill to double, and at least for the half pair per
-                # particle beyond which the rows grow instead. Every pair loop scans
-                # the whole flat list, so it is kept short (docs/performance.md).
+                # Room for the spill to double, and at least 0.625 pairs per particle:
+                # every pair loop scans the whole flat list, so a lattice's few
+                # spilled pairs keep it short (docs/performance.md).
                 self.extra_capacity = max(
                     nbr.extra_capacity,
                     grown_capacity(2 * spill, 1024),
@@ -110,10 +109,8 @@ class NeighbourManager:
 
     def overflowed(self, nbr: NeighbourList) -> jax.Array:
         """Traced check of a list rebuilt inside a chunk: whether its spill outgrew the
-        flat list or passed half a pair per particle, where :meth:`build` would grow
-        the rows (the chunk then stops and the host builds with new shapes)."""
-        n = nbr.indices.shape[0]
-        return (nbr.extra_pairs > nbr.extra_capacity) | (nbr.extra_pairs > n // 2)
+        flat list (the chunk then stops and the host builds with new shapes)."""
+        return nbr.extra_pairs > nbr.extra_capacity
 
     def reset_shapes(self) -> None:
         """Let the next build choose the row and flat-list lengths afresh (after
