@@ -13,20 +13,24 @@ ETA, K = 0.04, 2 * np.pi
 TIMES = (0.01, 0.05)
 
 
+def with_sine_field(state, scheme: str):
+    """``state`` with B = (0, -cos(k x), 0): A_z = sin(k x) / k for the vector
+    potential, B itself for direct induction."""
+    x = np.asarray(state.position)
+    field = np.zeros_like(x)
+    if scheme == "vector-potential":
+        field[:, 2] = np.sin(K * x[:, 0]) / K
+    else:
+        field[:, 1] = -np.cos(K * x[:, 0])
+    return state.replace(magnetic=jnp.asarray(field))
+
+
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
 def test_sine_field_decays_at_eta_k_squared(scheme):
     setup = jsm.build_setup(
         "roberts-flow", n=16, scheme=scheme, dtype="float64", relax_time=0.0, flow_speed=0.0
     )
-    x = np.asarray(setup.state.position)
-    if scheme == "vector-potential":
-        # A_z = sin(k x) / k: B = curl A = (0, -cos(k x), 0)
-        field = np.zeros_like(x)
-        field[:, 2] = np.sin(K * x[:, 0]) / K
-    else:
-        field = np.zeros_like(x)
-        field[:, 1] = -np.cos(K * x[:, 0])
-    state = setup.state.replace(magnetic=jnp.asarray(field))
+    state = with_sine_field(setup.state, scheme)
     params = setup.params.replace(eta=jnp.asarray(ETA))
     capacities = Capacities.for_state(setup.config, setup.state)
     result = jax.jit(
@@ -62,13 +66,7 @@ def test_ohmic_heating_returns_the_diffused_energy(scheme):
         **({"resistivity": "off"} if scheme == "direct-induction" else {}),
     )
     config = setup.config.replace(eos="adiabatic")
-    x = np.asarray(setup.state.position)
-    field = np.zeros_like(x)
-    if scheme == "vector-potential":
-        field[:, 2] = np.sin(K * x[:, 0]) / K
-    else:
-        field[:, 1] = -np.cos(K * x[:, 0])
-    state = setup.state.replace(magnetic=jnp.asarray(field))
+    state = with_sine_field(setup.state, scheme)
     capacities = Capacities.for_state(config, state)
     result = jax.jit(
         lambda s, p: jsm.simulate(
@@ -81,3 +79,24 @@ def test_ohmic_heating_returns_the_diffused_energy(scheme):
     print(f"{scheme}: magnetic energy lost {lost:.6e}, heat gained {heat:.6e}")
     assert lost > 0.1 * e_mag[0]  # 1 - exp(-2 eta k^2 t): 12% in t = 0.04
     assert abs(heat / lost - 1.0) < 1e-5  # measured 2e-6 and 1.4e-6
+
+
+@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
+def test_field_budget_gives_the_decay_to_the_explicit_diffusion(scheme):
+    """The term-by-term rate of ln E_mag (``studies.field_budget``) of the same sine
+    field at rest: the explicit diffusion's share is the decay rate 2 eta k^2 within
+    the lattice Laplacian's measured 3.5%, and the induction, cleaning and artificial
+    resistivity (whose signal speed is the pairs' shear speed) give nothing."""
+    from jaxspmhd.studies.field_budget import field_budget
+
+    def build(**changes):
+        options = dict(n=16, scheme=scheme, dtype="float64", flow_speed=0.0, eta=ETA)
+        return jsm.build_setup("roberts-flow", **{**options, **changes})
+
+    budget = field_budget(build, with_sine_field(build().state, scheme))
+    decay = 2 * ETA * K**2
+    print({k: v / decay for k, v in budget.items() if k not in ("t", "E_mag")})
+    assert 0.95 < -budget["explicit_diffusion"] / decay < 1.0
+    assert budget["d_ln_E_mag"] == pytest.approx(budget["explicit_diffusion"], rel=1e-9)
+    assert abs(budget["artificial_resistivity"]) < 1e-9 * decay
+    assert abs(budget["induction_and_cleaning"]) < 1e-9 * decay

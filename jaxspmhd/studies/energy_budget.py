@@ -29,6 +29,26 @@ from jaxspmhd.sph.mhd import magnetic_energy
 from jaxspmhd.studies._script import run_script
 
 
+def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
+    """(E_mag, dE_mag/dt) of ``state`` along its rates, as floats: E_mag = sum w m |B|^2
+    / (2 rho) (w = ``weights`` (N,), 1 by default) through the density solve and the
+    scheme's field, differentiated by ``jax.jvp`` with the positions moving with v and
+    the evolved field with ``magnetic_rate``."""
+    config, scheme, params = setup.config, setup.scheme, setup.params
+    m = state.mass if weights is None else weights * state.mass
+
+    def e_mag(position, magnetic):
+        moved = state.replace(position=position, magnetic=magnetic)
+        dens = density_of(config, moved, nbr)
+        field = scheme.field(config, params, moved, dens, nbr)
+        return magnetic_energy(m, dens.density, field.force_field)
+
+    energy, rate = jax.jvp(
+        e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate)
+    )
+    return float(energy), float(rate)
+
+
 def energy_budget(setup, state) -> dict[str, float]:
     """The energy rates of ``state`` (a state of ``setup``'s run), as floats."""
     config, scheme, params = setup.config, setup.scheme, setup.params
@@ -44,17 +64,7 @@ def energy_budget(setup, state) -> dict[str, float]:
     def work(acc):
         return jnp.sum(m * jnp.sum(state.velocity * acc, axis=-1))
 
-    def e_mag(position, magnetic):
-        moved = state.replace(position=position, magnetic=magnetic)
-        dens = density_of(config, moved, nbr)
-        field = scheme.field(config, params, moved, dens, nbr)
-        return magnetic_energy(m, dens.density, field.force_field)
-
-    _, d_mag = jax.jvp(
-        e_mag,
-        (state.position, state.magnetic),
-        (state.velocity, rates.magnetic_rate),
-    )
+    _, d_mag = magnetic_energy_rate(setup, state, nbr, rates.magnetic_rate)
     lorentz = work(rates.acceleration - without.acceleration)
     # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
     # of a stress, so it does work that no energy term returns: its share of the
