@@ -93,7 +93,8 @@ def test_field_budget_gives_the_decay_to_the_explicit_diffusion(scheme):
         options = dict(n=16, scheme=scheme, dtype="float64", flow_speed=0.0, eta=ETA)
         return jsm.build_setup("roberts-flow", **{**options, **changes})
 
-    budget = field_budget(build, with_sine_field(build().state, scheme))
+    setup = build()
+    budget = field_budget(setup, with_sine_field(setup.state, scheme), build)
     decay = 2 * ETA * K**2
     print({k: v / decay for k, v in budget.items() if k not in ("t", "E_mag")})
     assert 0.95 < -budget["explicit_diffusion"] / decay < 1.0

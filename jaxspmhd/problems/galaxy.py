@@ -62,6 +62,7 @@ from jaxspmhd.run.driver import run as run_setup
 G = GALACTIC.gravitational_constant
 HALO_MASS, HALO_SCALE = 2.2e11, 15.0
 DISK_MASS, DISK_SCALE, DISK_RADIUS, DISK_HEIGHT = 2.0e10, 5.0, 20.0, 0.4
+DISK_HALF_THICKNESS = 2.0  # the disk diagnostics' and profiles' |z| < 2 kpc
 BOX_HALF = 32.0
 B_RING_GAUSS = 1e-12
 ETA_CM2_S = 6e24
@@ -176,6 +177,13 @@ def gravity_solver(name: str, softening: float, count: int):
     return DirectGravity(softening, G)
 
 
+def in_cylinder(position, radius: float, half_thickness: float) -> np.ndarray:
+    """(N,) bool: the particles with sqrt(x^2 + y^2) < radius and abs(z) <
+    half_thickness (the disk's diagnostics: ``DISK_RADIUS``, ``DISK_HALF_THICKNESS``)."""
+    x = np.asarray(position, dtype=np.float64)
+    return (np.hypot(x[:, 0], x[:, 1]) < radius) & (np.abs(x[:, 2]) < half_thickness)
+
+
 def disk_diagnostics(b0: float, halo, gravity):
     """The disk's field diagnostics and E_grav: the potential energy of the gas and the
     collisionless particles in the static halo (``halo``, or None with a live one) and
@@ -185,7 +193,7 @@ def disk_diagnostics(b0: float, halo, gravity):
         x = np.asarray(state.position, dtype=np.float64)
         b = np.asarray(state.magnetic_field, dtype=np.float64)
         m = np.asarray(state.mass, dtype=np.float64)
-        disk = (np.hypot(x[:, 0], x[:, 1]) < DISK_RADIUS) & (np.abs(x[:, 2]) < 2.0)
+        disk = in_cylinder(x, DISK_RADIUS, DISK_HALF_THICKNESS)
         comps = cylindrical_components(x[disk], b[disk])
         names = ("disk_B_r", "disk_B_phi", "disk_B_z")
         w = m[disk] / np.sum(m[disk])
@@ -202,9 +210,6 @@ def disk_diagnostics(b0: float, halo, gravity):
         return row
 
     return diagnostics
-
-
-DISK_HALF_THICKNESS = 2.0
 
 
 def disk_profiles(position, velocity, mass, edges):

@@ -29,6 +29,14 @@ from jaxspmhd.sph.mhd import magnetic_energy
 from jaxspmhd.studies._script import run_script
 
 
+def evaluation_list(config, state):
+    """A neighbour list for evaluating the rates of ``state`` once: its skin (0.5)
+    covers the h the density solve finds, and its shapes fit every pair."""
+    return build_neighbour_list(
+        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
+    )
+
+
 def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
     """(E_mag, dE_mag/dt) of ``state`` along its rates, as floats: E_mag = sum w m |B|^2
     / (2 rho) (w = ``weights`` (N,), 1 by default) through the density solve and the
@@ -52,9 +60,7 @@ def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
 def energy_budget(setup, state) -> dict[str, float]:
     """The energy rates of ``state`` (a state of ``setup``'s run), as floats."""
     config, scheme, params = setup.config, setup.scheme, setup.params
-    nbr = build_neighbour_list(
-        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
-    )
+    nbr = evaluation_list(config, state)
     rates = compute_rates(config, params, state, nbr, state.time, scheme)
     without = compute_rates(
         config.replace(lorentz_force=False), params, state, nbr, state.time, scheme

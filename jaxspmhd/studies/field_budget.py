@@ -32,10 +32,10 @@ import jax.numpy as jnp
 
 from jaxspmhd.core.options import parse_assignments
 from jaxspmhd.integration.rates import compute_rates
-from jaxspmhd.neighbours.lists import build_neighbour_list
+from jaxspmhd.problems.galaxy import in_cylinder
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.studies._script import run_script
-from jaxspmhd.studies.energy_budget import magnetic_energy_rate
+from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energy_rate
 
 TERMS = {
     "artificial_resistivity": {"resistivity": "off"},
@@ -44,15 +44,13 @@ TERMS = {
 """The option changes that switch each term off."""
 
 
-def field_budget(build: Callable[..., object], state, region=None) -> dict[str, float]:
+def field_budget(
+    setup, state, vary: Callable[..., object], region=None
+) -> dict[str, float]:
     """The rate of ln E_mag of ``region`` ((N,) bool, all particles by default) at
-    ``state``, and each term's share (module docstring). ``build(**changes)`` returns
-    the run's set-up with the option ``changes`` (none: the run itself)."""
-    setup = build()
-    config = setup.config
-    nbr = build_neighbour_list(
-        state.position, state.smoothing_length, config.box, config.kernel.support, 0.5
-    )
+    ``state`` of ``setup``'s run, and each term's share (module docstring).
+    ``vary(**changes)`` returns the run's set-up with the option ``changes``."""
+    nbr = evaluation_list(setup.config, state)
     weights = None if region is None else jnp.asarray(region, state.position.dtype)
 
     def rate(variant) -> tuple[float, float]:
@@ -65,17 +63,11 @@ def field_budget(build: Callable[..., object], state, region=None) -> dict[str, 
     out = {"t": float(state.time), "E_mag": energy, "d_ln_E_mag": full / energy}
     rest = full
     for name, changes in TERMS.items():
-        share = full - rate(build(**changes))[1]
+        share = full - rate(vary(**changes))[1]
         out[name] = share / energy
         rest -= share
     out["induction_and_cleaning"] = rest / energy
     return out
-
-
-def cylinder(position, radius: float, height: float):
-    """(N,) bool: the particles with sqrt(x^2 + y^2) < radius and abs(z) < height."""
-    x = jnp.asarray(position)
-    return (jnp.hypot(x[:, 0], x[:, 1]) < radius) & (jnp.abs(x[:, 2]) < height)
 
 
 def main(argv=None) -> int:
@@ -89,13 +81,13 @@ def main(argv=None) -> int:
     )
     args = parser.parse_args(argv)
     overrides = parse_assignments(args.set)
-    _, state, _ = setup_from_snapshot(args.snapshot, **overrides)
+    setup, state, _ = setup_from_snapshot(args.snapshot, **overrides)
 
-    def build(**changes):
+    def vary(**changes):
         return setup_from_snapshot(args.snapshot, **overrides, **changes)[0]
 
-    region = None if args.cylinder is None else cylinder(state.position, *args.cylinder)
-    print(json.dumps(field_budget(build, state, region), indent=1))
+    region = None if args.cylinder is None else in_cylinder(state.position, *args.cylinder)
+    print(json.dumps(field_budget(setup, state, vary, region), indent=1))
     return 0
 
 
