@@ -75,19 +75,18 @@ def gravity(config: Config, params: Params, state: State, time, rows=None):
         gas = config.external_acceleration(state.position, time, params)
         if dark is not None:
             dark_acc = config.external_acceleration(dark.position, time, params)
-    if config.self_gravity is not None and rows is not None and dark is None:
+    if config.self_gravity is not None:
         n = state.n_particles
-        # padding targets particle 0 (finite values, derivatives included), then dropped
-        targets = jnp.where(rows < n, rows, 0)
-        at_rows = config.self_gravity(state.position, state.mass, targets=targets)[0]
-        own = jnp.zeros_like(state.position).at[rows].set(at_rows, mode="drop")
-        gas = own if gas is None else gas + own
-    elif config.self_gravity is not None:
-        both = config.self_gravity(*state.all_particles("position", "mass"))[0]
-        own = both[: state.n_particles]
-        if dark is not None:
-            dark_own = both[state.n_particles :]
-            dark_acc = dark_own if dark_acc is None else dark_acc + dark_own
+        if rows is not None and dark is None:
+            # padding targets particle 0 (finite values, derivatives included), dropped
+            targets = jnp.where(rows < n, rows, 0)
+            at_rows = config.self_gravity(state.position, state.mass, targets=targets)[0]
+            own = jnp.zeros_like(state.position).at[rows].set(at_rows, mode="drop")
+        else:
+            both = config.self_gravity(*state.all_particles("position", "mass"))[0]
+            own = both[:n]
+            if dark is not None:
+                dark_acc = both[n:] if dark_acc is None else dark_acc + both[n:]
         gas = own if gas is None else gas + own
     if dark is not None and dark_acc is None:
         dark_acc = jnp.zeros_like(dark.position)
