@@ -54,54 +54,12 @@ def test_the_seed_sits_in_the_half_turn_even_part_which_grows_slowly():
         np.testing.assert_array_equal(roberts.half_turn(seed, modes), parity * seed)
 
 
-def _finite_difference_energy(seed: str, n: int, times) -> np.ndarray:
-    """E_B(t) / E_B(0) of the seed from an independent solver: second-order central
-    differences of curl(V x B) + eta lap B on an n^2 grid in (x, y), B ~ exp(i k_z z),
-    classical RK4 at dt = 0.2 dx / U0."""
-    k = 2 * np.pi
-    kz = roberts.SEEDS[seed][0] * k
-    x = (np.arange(n) + 0.5) / n
-    grid_x, grid_y = np.meshgrid(x, x, indexing="ij")
-    dx = 1.0 / n
-    v = np.moveaxis(roberts.flow(np.stack([grid_x, grid_y, 0 * grid_x], -1), U0), -1, 0)
-
-    def d(f, axis):
-        return (np.roll(f, -1, axis) - np.roll(f, 1, axis)) / (2 * dx)
-
-    def rate(b):
-        e = np.cross(v, b, axis=0)
-        curl = np.stack(
-            [
-                d(e[2], 1) - 1j * kz * e[1],
-                1j * kz * e[0] - d(e[2], 0),
-                d(e[1], 0) - d(e[0], 1),
-            ]
-        )
-        lap = sum(np.roll(b, s, a) for s in (1, -1) for a in (1, 2)) / dx**2
-        return curl + ETA * (lap - (4 / dx**2 + kz**2) * b)
-
-    b = np.zeros((3, n, n), complex)
-    b[0] = np.sin(2 * k * grid_y) if seed == "sine" else np.cos(2 * k * grid_y)
-    e0, now, out = np.vdot(b, b).real, 0.0, []
-    for t in times:
-        steps = int(np.ceil((t - now) / (0.2 * dx / U0)))
-        dt = (t - now) / steps
-        for _ in range(steps):
-            k1 = rate(b)
-            k2 = rate(b + 0.5 * dt * k1)
-            k3 = rate(b + 0.5 * dt * k2)
-            b = b + dt * (k1 + 2 * k2 + 2 * k3 + rate(b + dt * k3)) / 6
-        now = t
-        out.append(np.vdot(b, b).real / e0)
-    return np.array(out)
-
-
 @pytest.mark.parametrize("seed", ["sine", "dynamo"])
 def test_seeded_energy_matches_finite_differences(seed):
     """The Galerkin history of each seed against the grid solver at 64^2, t = 0.05
     (measured: sine -1.3%, dynamo +0.0%; the grid's own error, 2nd order)."""
     reference = roberts.seeded_energy(seed, [0.05], ETA, U0)
-    grid = _finite_difference_energy(seed, 64, [0.05])
+    grid = roberts.grid_energy(seed, 64, [0.05], ETA, U0)
     np.testing.assert_allclose(grid, reference, rtol=0.025)
 
 
@@ -110,5 +68,17 @@ def test_seeded_energy_matches_finite_differences(seed):
 def test_seeded_energy_matches_finite_differences_to_t_01(seed):
     """At 128^2 to t = 0.1, where the dynamo seed has grown 21-fold."""
     reference = roberts.seeded_energy(seed, [0.05, 0.1], ETA, U0)
-    grid = _finite_difference_energy(seed, 128, [0.05, 0.1])
+    grid = roberts.grid_energy(seed, 128, [0.05, 0.1], ETA, U0)
     np.testing.assert_allclose(grid, reference, rtol=0.03)
+
+
+def test_planar_decay_on_a_grid_converges_at_second_order():
+    """The planar flow from the dynamo seed on the grid solver: E_B(0.05) approaches the
+    Galerkin history at second order (measured: 0.1708 at 32^2, 0.1464 at 64^2 against
+    0.1386, errors in the ratio 4.1), and too few points decay too slowly."""
+    reference = roberts.seeded_energy("dynamo", [0.05], ETA, U0, planar=True)[0]
+    coarse, fine = (
+        roberts.grid_energy("dynamo", n, [0.05], ETA, U0, planar=True)[0] for n in (32, 64)
+    )
+    ratio = (coarse - reference) / (fine - reference)
+    assert fine > reference and 3.5 < ratio < 4.5, (coarse, fine, reference)

@@ -288,6 +288,69 @@ def seeded_energy(
     return np.array(out)
 
 
+def grid_energy(
+    seed: str,
+    n: int,
+    times,
+    eta: float,
+    u0: float,
+    *,
+    k: float = 2.0 * np.pi,
+    planar: bool = False,
+    courant: float = 0.2,
+) -> np.ndarray:
+    """E_B(t) / E_B(0) of a seed from a second, independent solver: dB/dt =
+    curl(V x B) + eta lap B with second-order central differences on an n x n grid in
+    (x, y) (cell centres), B = b(x, y) exp(i k_z z) with the seed's k_z exact, and
+    classical RK4 at dt = courant dx / u0. Its error is second order in 1/n: at n = 64,
+    E_B(0.05) is within 1.3% of :func:`seeded_energy` (docs/validation.md); at the
+    SPH runs' own n it measures what a second-order method resolves on that many
+    points per length."""
+    if seed not in SEEDS:
+        raise ValueError(f"seed must be one of {sorted(SEEDS)}, got {seed!r}")
+    kz = SEEDS[seed][0] * k
+    x = (np.arange(n) + 0.5) / n
+    grid_x, grid_y = np.meshgrid(x, x, indexing="ij")
+    dx = 1.0 / n
+    position = np.stack([grid_x, grid_y, 0.0 * grid_x], -1)
+    v = np.moveaxis(flow(position, u0, k, planar=planar), -1, 0)
+
+    def d(f, axis):
+        return (np.roll(f, -1, axis) - np.roll(f, 1, axis)) / (2 * dx)
+
+    def rate(b):
+        e = np.cross(v, b, axis=0)
+        curl = np.stack(
+            [
+                d(e[2], 1) - 1j * kz * e[1],
+                1j * kz * e[0] - d(e[2], 0),
+                d(e[1], 0) - d(e[0], 1),
+            ]
+        )
+        lap = sum(np.roll(b, s, a) for s in (1, -1) for a in (1, 2)) / dx**2
+        return curl + eta * (lap - (4 / dx**2 + kz**2) * b)
+
+    # The seed's x-component at +k_z, from its (0, +-2) coefficients.
+    coefficients = SEEDS[seed][1]
+    b = np.zeros((3, n, n), complex)
+    for (p, q), c in coefficients.items():
+        b += c[:, None, None] * np.exp(1j * k * (p * grid_x + q * grid_y))
+    e0, now, out = np.vdot(b, b).real, 0.0, []
+    for t in np.asarray(times, dtype=np.float64):
+        if t < now:
+            raise ValueError("grid_energy: times must be increasing")
+        steps = int(np.ceil((t - now) / (courant * dx / u0)))
+        dt = (t - now) / max(steps, 1)
+        for _ in range(steps):
+            k1 = rate(b)
+            k2 = rate(b + 0.5 * dt * k1)
+            k3 = rate(b + 0.5 * dt * k2)
+            b = b + dt * (k1 + 2 * k2 + 2 * k3 + rate(b + dt * k3)) / 6
+        now = float(t)
+        out.append(np.vdot(b, b).real / e0)
+    return np.array(out)
+
+
 def seed_field(position, k: float = 2.0 * np.pi):
     """B = curl A of the default seed A = (0, sin(2ky) cos(2kz), -sin(2kz) cos(2ky))/(2k):
     B = (2 sin(2ky) sin(2kz), 0, 0), the (p, q) = (0, +-2) modes at k_z = +-2k (even
