@@ -4,6 +4,7 @@ cost and memory of reverse-mode gradients, and vmapped batches.
     python -m benchmarks.simulate search --n 16 32 64
     python -m benchmarks.simulate gradient --n 16 32 --steps 1000
     python -m benchmarks.simulate batch --n 16 --members 8 --steps 200
+    python -m benchmarks.simulate dynamic --levels 0 3 --members 4
 
 Each measurement runs in a fresh process (its peak resident memory is its own), in
 float64, on the kinematic Roberts flow (``roberts-flow``, the vector potential, the
@@ -17,7 +18,13 @@ particles moving along the flow so that lists are rebuilt as in a dynamic run):
 - ``batch``: ``--members`` values of eta in one vmapped call against the same runs one
   after another (one compiled function each way), the vmapped call with each member's
   own loop (``jax.vmap``) and with one step sequence for all (``axis_name`` and
-  ``simulate(..., batch_axis=...)``), with every member's final E_mag for comparison.
+  ``simulate(..., batch_axis=...)``), with every member's final E_mag for comparison;
+- ``dynamic``: the same three ways for a dynamic run, where the members' positions
+  differ: a cold cloud of 1000 particles with shocks (open box, float64, skin 0.5) to
+  t = 0.5, ``--members`` values of alpha from 0.5 to 2, global steps (``--levels 0``) or
+  block timesteps (``--levels 3``, ``--design``); with the members' steps, the
+  relative change of each one's E_kin + E_therm against its separate run, and whether
+  identical members equal the single run.
 """
 
 from __future__ import annotations
@@ -170,14 +177,107 @@ def one_batch(n: int, members: int, steps: int) -> dict:
     return row
 
 
+def _cold_cloud(levels: int, design: str):
+    import numpy as np
+
+    import jaxspmhd as jsm
+    from jaxspmhd.integration.simulate import Capacities
+    from jaxspmhd.problems.base import make_state
+
+    rng = np.random.default_rng(43)
+    n = 1000
+    x = rng.normal(size=(n, 3)) * 0.3
+    v = 0.05 * rng.normal(size=(n, 3))
+    m = np.full(n, 1.0 / n) * (1 + 0.5 * np.random.default_rng(7).random(n))
+    h = np.full(n, 1.2 * n ** (-1 / 3))
+    config = jsm.Config(
+        box=jsm.Box(periodic=(False, False, False)),
+        viscosity_switch=True,
+        timestep_levels=levels,
+        timestep_design=design,
+        skin=0.5,
+    )
+    state = make_state(x, v, m, np.full(n, 0.01), h, dtype="float64")
+    params = jsm.Params(alpha=1.0, alpha_min=0.1).astype("float64")
+    return config, state, params, Capacities.for_state(config, state, margin=0.5)
+
+
+def one_dynamic(levels: int, design: str, members: int) -> dict:
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    import jaxspmhd as jsm
+    from jaxspmhd.schemes import HYDRO
+
+    config, state, params, caps = _cold_cloud(levels, design)
+
+    def make(max_steps, axis=None):
+        def run(alpha):
+            r = jsm.simulate(
+                config,
+                HYDRO,
+                state,
+                params.replace(alpha=alpha),
+                (0.5,),
+                capacities=caps,
+                max_steps=max_steps,
+                batch_axis=axis,
+            )
+            energy = r.history["E_kin"][-1] + r.history["E_therm"][-1]
+            failed = r.flags.steps_exhausted | r.flags.list_invalid
+            return energy, r.state.density, r.state.step, failed
+
+        return run
+
+    alphas = jnp.linspace(0.5, 2.0, members)
+    probe = jax.jit(make(64))
+    steps = [int(probe(a)[2]) for a in alphas]
+    max_steps = max(steps) + 2  # the held iterations of a plain vmap are computed
+    single = jax.jit(make(max_steps))
+    jax.block_until_ready(single(alphas[0]))
+    t0 = time.perf_counter()
+    separate = [jax.block_until_ready(single(a)) for a in alphas]
+    row = {
+        "levels": levels,
+        "design": design,
+        "members": members,
+        "separate_steps": steps,
+        "sequential_seconds": time.perf_counter() - t0,
+    }
+
+    def relative(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        return float(np.max(np.abs(a - b) / np.abs(b)))
+
+    plain = jax.jit(jax.vmap(make(max_steps)))
+    shared = jax.jit(jax.vmap(make(max_steps, "members"), axis_name="members"))
+    for name, batched in (("vmapped", plain), ("vmapped_one_sequence", shared)):
+        out = jax.block_until_ready(batched(alphas))
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(batched(alphas))
+        row[f"{name}_seconds"] = time.perf_counter() - t0
+        row[f"{name}_speedup"] = row["sequential_seconds"] / row[f"{name}_seconds"]
+        row[f"{name}_steps"] = np.asarray(out[2]).tolist()
+        row[f"{name}_failed"] = np.asarray(out[3]).tolist()
+        row[f"{name}_energy_vs_separate"] = max(
+            relative(out[0][i], separate[i][0]) for i in range(members)
+        )
+    same = shared(jnp.full(members, alphas[0]))
+    row["identical_members_density_vs_single"] = relative(same[1][0], separate[0][1])
+    return row
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=("search", "gradient", "batch"))
+    parser.add_argument("what", choices=("search", "gradient", "batch", "dynamic"))
     parser.add_argument("--n", type=int, nargs="+", default=[16])
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--members", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--mode", default="both", choices=("forward", "reverse", "both"))
+    parser.add_argument("--levels", type=int, nargs="+", default=[0, 3])
+    parser.add_argument("--design", default="compacted", choices=("compacted", "masked"))
     parser.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
@@ -185,9 +285,19 @@ def main(argv=None) -> int:
             result = one_search(args.n[0], args.repeats)
         elif args.what == "gradient":
             result = one_gradient(args.n[0], args.steps, args.mode)
+        elif args.what == "dynamic":
+            result = one_dynamic(args.levels[0], args.design, args.members)
         else:
             result = one_batch(args.n[0], args.members, args.steps)
         print(json.dumps(result))
+        return 0
+    if args.what == "dynamic":
+        for levels in args.levels:
+            child = ["dynamic", "--levels", str(levels), "--design", args.design]
+            child += ["--members", str(args.members)]
+            print(
+                json.dumps(run_fresh("benchmarks.simulate", child, "float64")), flush=True
+            )
         return 0
     for n in args.n:
         modes = ("forward", "reverse") if args.mode == "both" else (args.mode,)

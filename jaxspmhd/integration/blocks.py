@@ -38,9 +38,11 @@ driver and the traced run are those of global steps.
   the substep, so momentum is kept only to the integration error, not to round-off.
 
 Not supported: collisionless particles (their gravity-only steps are not binned yet)
-and kinematic runs (one global step; ``Config`` refuses them). Under ``jax.vmap`` over
-parameters the switch becomes a select of every branch, which costs more than global
-steps.
+and kinematic runs (one global step; ``Config`` refuses them). Under a plain
+``jax.vmap`` over parameters the bins, and so the switch and every choice of a substep,
+are batched and become selects that run every branch; with one step sequence for the
+batch (``simulate(..., batch_axis=...)``) the members share the bins and each branch
+runs once (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
+from jaxspmhd.core.batch import every_member, keep_valid, shared_min
 from jaxspmhd.core.state import Config, Params, State
 from jaxspmhd.integration.kdk import StepResult, all_finite
 from jaxspmhd.integration.rates import (
@@ -80,12 +83,19 @@ def timestep_bins(dt, base, levels: int) -> jax.Array:
     return jnp.clip(k, 0, levels).astype(jnp.int32)
 
 
-def limited_bins(bins, nbr: NeighbourList, levels: int) -> jax.Array:
+def limited_bins(
+    bins, nbr: NeighbourList, levels: int, batch_axis: str | None = None
+) -> jax.Array:
     """``bins`` lowered until none is more than LIMITER_BINS above a neighbour's
     (levels / 2 passes reach the fixed point: a particle d neighbours away from a bin-0
-    one is held to at most 2 d)."""
+    one is held to at most 2 d). Over a ``batch_axis`` each particle takes the smallest
+    bin of all members at every pass, so the bins hold every member's limit on its own
+    list and are one value for the batch."""
+    bins = shared_min(bins, batch_axis)
     for _ in range(levels // LIMITER_BINS + 1):
-        bins = jnp.minimum(bins, neighbour_min(bins, nbr) + LIMITER_BINS)
+        bins = shared_min(
+            jnp.minimum(bins, neighbour_min(bins, nbr) + LIMITER_BINS), batch_axis
+        )
     return bins
 
 
@@ -141,8 +151,24 @@ class BlockCycle:
     def __call__(self, state: State, params: Params, nbr: NeighbourList, t_stop):
         return self.cycle(state, params, nbr, None, t_stop, None)[0]
 
-    def cycle(self, state: State, params: Params, nbr, aux, t_stop, rebuild):
-        """Returns (the cycle's :class:`StepResult`, the list in use, ``aux``)."""
+    def cycle(
+        self,
+        state: State,
+        params: Params,
+        nbr,
+        aux,
+        t_stop,
+        rebuild,
+        batch_axis: str | None = None,
+    ):
+        """Returns (the cycle's :class:`StepResult`, the list in use, ``aux``).
+
+        ``batch_axis``: the ``axis_name`` of an enclosing ``jax.vmap`` whose members
+        take one step sequence. The members then share the bins (each particle the
+        smallest of the members', :func:`limited_bins`), so the active set, its
+        capacity and every substep's choices are one value for the batch and each
+        branch runs once; a list is rebuilt for all when one member needs it, and a
+        substep one member's list cannot cover ends the cycle for all."""
         config, scheme = self.config, self.scheme
         if state.collisionless is not None:
             raise ValueError(
@@ -161,7 +187,7 @@ class BlockCycle:
         dt_own = particle_timestep(
             params, state.smoothing_length, state.signal_speed, state.acceleration
         )
-        bins = limited_bins(timestep_bins(dt_own, base, levels), nbr, levels)
+        bins = limited_bins(timestep_bins(dt_own, base, levels), nbr, levels, batch_axis)
         sizes = capacities(n, config.timestep_design)
         if rebuild is None:
             rebuild = lambda a, x, h: (nbr, a)  # noqa: E731
@@ -228,7 +254,7 @@ class BlockCycle:
                         jnp.maximum(rates.smoothing_length, current.smoothing_length),
                     )
                     nbr, aux = covering_list(
-                        nbr, aux, x_new, h_build, box, support, rebuild, i == 0
+                        nbr, aux, x_new, h_build, box, support, rebuild, i == 0, batch_axis
                     )
                     new_rates = rates_of(predicted, nbr, active, raw, t_sub)
                     h = jnp.where(
@@ -236,7 +262,18 @@ class BlockCycle:
                     )
                     return new_rates, nbr, aux, is_valid(nbr, x_new, h, box, support)
 
-                return lax.cond(valid, lambda n_, a: (rates, n_, a, valid), take, nbr, aux)
+                def retake(nbr, aux):
+                    if batch_axis is None:
+                        return take(nbr, aux)
+                    return keep_valid(valid, (rates, nbr, aux, valid), take(nbr, aux))
+
+                return lax.cond(
+                    every_member(valid, batch_axis),
+                    lambda n_, a: (rates, n_, a, valid),
+                    retake,
+                    nbr,
+                    aux,
+                )
 
             rates, nbr, aux, valid = lax.fori_loop(
                 0, 2, attempt, (_stale_rates(predicted, raw), nbr, aux, jnp.asarray(False))
@@ -257,16 +294,19 @@ class BlockCycle:
                 params, new.smoothing_length, new.signal_speed, new.acceleration
             )
             wanted = jnp.minimum(bins, timestep_bins(dt_new, base, levels))
-            wanted = jnp.where(active, wanted, bins)
+            wanted = shared_min(jnp.where(active, wanted, bins), batch_axis)
             # the limiter's pass over the list only when a particle moved down a bin
             lowered = lax.cond(
                 jnp.any(wanted < bins),
-                lambda w: jnp.minimum(w, neighbour_min(w, nbr) + LIMITER_BINS),
+                lambda w: shared_min(
+                    jnp.minimum(w, neighbour_min(w, nbr) + LIMITER_BINS), batch_axis
+                ),
                 lambda w: w,
                 wanted,
             )
             raw = jnp.where(active[:, None], rates.raw_magnetic_field, raw)
-            return new, raw, jnp.where(active, lowered, bins), nbr, aux, ok & valid
+            ok = every_member(ok & valid, batch_axis)
+            return new, raw, jnp.where(active, lowered, bins), nbr, aux, ok
 
         def kicked(current: State, v_half, half, rates: Rates) -> dict:
             """The fields of every particle as if active: the closing half kick with the

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
+from jaxspmhd.core.batch import every_member, keep_valid
 from jaxspmhd.core.state import Config, Params, State
 from jaxspmhd.integration.blocks import BlockCycle
 from jaxspmhd.integration.kdk import StepResult, drifted_positions
@@ -42,6 +43,7 @@ def step_rebuilding(
     aux,
     t_stop,
     rebuild: Rebuild,
+    batch_axis: str | None = None,
 ) -> tuple[StepResult, NeighbourList, Any]:
     """One ``step`` from ``state`` to at most ``t_stop``, the list rebuilt first when the
     step's drifted positions (:func:`drifted_positions`) leave its skin with today's h.
@@ -49,15 +51,25 @@ def step_rebuilding(
     A step refused because h grew past the skin within it is taken again on a list
     rebuilt at the larger h (which covers it), as one traced step; a refusal even then
     is returned (``list_valid`` False). Returns (the step's result, the list it used,
-    ``aux``)."""
+    ``aux``).
+
+    ``batch_axis``: the ``axis_name`` of an enclosing ``jax.vmap`` whose members take
+    one step sequence (:func:`~jaxspmhd.integration.simulate.simulate`). The list
+    choices are then made for all members at once (every member rebuilds when one
+    must, and a second attempt is made when one member needs it, each member keeping
+    its first result if that was valid), so they stay branches; without it, a
+    predicate on batched positions turns each into a select that rebuilds and steps
+    twice for every member."""
     if isinstance(step, BlockCycle):
         # a cycle of block timesteps rebuilds the list at its own substeps
-        return step.cycle(state, params, nbr, aux, t_stop, rebuild)
+        return step.cycle(state, params, nbr, aux, t_stop, rebuild, batch_axis)
     box, support = config.box, config.kernel.support
     x_new = drifted_positions(config, params, state, t_stop)
 
     def attempt(nbr, aux, h_build, force):
-        nbr, aux = covering_list(nbr, aux, x_new, h_build, box, support, rebuild, ~force)
+        nbr, aux = covering_list(
+            nbr, aux, x_new, h_build, box, support, rebuild, ~force, batch_axis
+        )
         return step(state, params, nbr, t_stop), nbr, aux
 
     result, nbr, aux = attempt(nbr, aux, state.smoothing_length, jnp.asarray(False))
@@ -65,10 +77,17 @@ def step_rebuilding(
     # values (finiteness does, under vmap over parameters) would turn the cond into a
     # select that takes both branches.
     h_grown = jnp.maximum(result.state.smoothing_length, state.smoothing_length)
+
+    def again(r, n, a):
+        second = attempt(n, a, h_grown, jnp.asarray(True))
+        if batch_axis is None:
+            return second
+        return keep_valid(r.list_valid, (r, n, a), second)
+
     return lax.cond(
-        result.list_valid,
+        every_member(result.list_valid, batch_axis),
         lambda r, n, a: (r, n, a),
-        lambda r, n, a: attempt(n, a, h_grown, jnp.asarray(True)),
+        again,
         result,
         nbr,
         aux,

@@ -245,7 +245,10 @@ def simulate(
         held. What the batched parameters do not change then stays one value for all
         members — a kinematic run's positions, h and so its neighbour list, its time
         and every loop predicate — so the members share their list builds and no
-        ``lax.cond`` turns into a select of both branches.
+        ``lax.cond`` turns into a select of both branches. Where the positions differ
+        (a dynamic run), each member keeps its own list, and the choices on them are
+        made for all at once: every member rebuilds when one must, and under block
+        timesteps the members share each particle's bin (the smallest of theirs).
     Returns:
       :class:`Simulation` (final state, history, flags).
     """
@@ -278,7 +281,7 @@ def simulate(
                 return new, _merge(flags, report)
 
             result, nbr, flags = step_rebuilding(
-                config, step, state, params, nbr, flags, t_out, rebuild
+                config, step, state, params, nbr, flags, t_out, rebuild, batch_axis
             )
             # A batch with one step sequence holds a step only for the list, which
             # all members share; its members' failures are flags.

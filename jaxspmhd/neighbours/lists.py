@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
+from jaxspmhd.core.batch import every_member
 from jaxspmhd.core.box import Box
 from jaxspmhd.neighbours.cell_search import aligned_empty, cell_search, shift_into_box
 
@@ -356,11 +357,15 @@ def covering_list(
     support: float,
     rebuild,
     reuse=True,
+    batch_axis: str | None = None,
 ):
     """The list if it covers ``position`` at ``smoothing_length`` (:func:`is_valid`)
     and ``reuse`` holds, else ``rebuild(aux, position, smoothing_length)``: a traced
-    choice (``lax.cond``) that returns (list, aux) either way."""
-    keep = is_valid(nbr, position, smoothing_length, box, support) & reuse
+    choice (``lax.cond``) that returns (list, aux) either way. Over a ``batch_axis``
+    every member rebuilds when one must (:func:`~jaxspmhd.core.batch.every_member`)."""
+    keep = every_member(
+        is_valid(nbr, position, smoothing_length, box, support) & reuse, batch_axis
+    )
     return jax.lax.cond(
         keep,
         lambda n, a: (n, a),
