@@ -240,6 +240,44 @@ def test_sums_identical_with_and_without_spill():
             )
 
 
+def test_flat_list_pages_of_padding_are_skipped_without_changing_the_sums():
+    """The flat list in pages of 256 with 3077 entries of headroom (whole pages of
+    padding, and a last page cut short), and under an active set whose other rows are
+    padded: the densities equal those of a list that spills nothing."""
+    from jaxspmhd import CubicSpline
+    from jaxspmhd.neighbours.lists import ActiveRows
+    from jaxspmhd.sph import operators as sph
+
+    x, h = clustered(np.random.default_rng(6), 600)
+    box, kernel = Box(), CubicSpline()
+    xj, hj, m = jnp.asarray(x), jnp.asarray(h), jnp.ones(len(x))
+    widest = int(np.max(np.asarray(brute_count(x, h, box)))) + 8
+    full = build_neighbour_list(xj, hj, box, SUPPORT, SKIN, capacity=widest)
+    probe = build_neighbour_list(xj, hj, box, SUPPORT, SKIN, capacity=16)
+    spilled = build_neighbour_list(
+        xj,
+        hj,
+        box,
+        SUPPORT,
+        SKIN,
+        capacity=16,
+        extra_capacity=int(probe.extra_pairs) + 3077,
+    )
+    assert spilled.extra_capacity - int(spilled.extra_pairs) == 3077
+
+    def density(nbr):
+        return sph.solve_density(
+            kernel, m, hj, nbr, box, xj, h_fact=1.2, iterations=0, batch_size=256
+        ).density
+
+    reference = np.asarray(density(full))
+    np.testing.assert_allclose(density(spilled), reference, rtol=1e-12)
+    rows = np.arange(0, len(x), 7)
+    padded = jnp.asarray(np.concatenate([rows, np.full(14, len(x))]), jnp.int32)
+    part = np.asarray(density(ActiveRows(spilled, padded)))
+    np.testing.assert_allclose(part[rows], reference[rows], rtol=1e-12)
+
+
 def test_validity_tracks_displacement_and_h_growth():
     x, h = uniform(np.random.default_rng(5), 400)
     box = Box()

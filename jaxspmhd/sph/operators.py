@@ -168,12 +168,7 @@ def pair_sum(
         a, x_a, col = args
         return pair_terms(a, x_a, col[None])
 
-    a_fields = tree_map(lambda f: _gather(f, extra_rows), particles)
-    extra = lax.map(
-        one_pair,
-        (a_fields, _gather(position, extra_rows), extra_cols),
-        batch_size=min(batch_size, extra_rows.shape[0]),
-    )
+    extra = _paged(one_pair, particles, position, extra_rows, extra_cols, batch_size)
 
     def seg_sum(t):
         return jax.ops.segment_sum(t[..., 0], extra_rows, num_segments=n)
@@ -188,6 +183,41 @@ def pair_sum(
             tree_map(jnp.maximum, total[1], spilled[1]),
         )
     return tree_map(jnp.add, total, spilled)
+
+
+def _paged(one_pair, particles, position, extra_rows, extra_cols, page_size: int):
+    """``one_pair`` over the flat list in pages of ``page_size`` pairs, a page whose
+    rows are all padding (id N) skipped (``lax.cond``): the list keeps its pairs first
+    and its headroom after them, and under an active set its other rows are padded, so
+    the work follows the pairs present rather than the list's capacity. Returns the
+    (E, ...) terms, zero on skipped pages."""
+    n = position.shape[0]
+    length = extra_rows.shape[0]
+    size = min(page_size, length)
+    pages = -(-length // size)
+    pad = pages * size - length
+    rows = jnp.pad(extra_rows, (0, pad), constant_values=n).reshape(pages, size)
+    cols = jnp.pad(extra_cols, (0, pad), constant_values=n).reshape(pages, size)
+
+    def one_page(ids):
+        page_rows, page_cols = ids
+
+        def evaluate(_):
+            a_fields = jax.tree_util.tree_map(lambda f: _gather(f, page_rows), particles)
+            return jax.vmap(one_pair)((a_fields, _gather(position, page_rows), page_cols))
+
+        shapes = jax.eval_shape(evaluate, None)
+        return lax.cond(
+            jnp.all(page_rows >= n),
+            lambda _: jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), shapes),
+            evaluate,
+            None,
+        )
+
+    terms = lax.map(one_page, (rows, cols))
+    return jax.tree_util.tree_map(
+        lambda t: t.reshape(pages * size, *t.shape[2:])[:length], terms
+    )
 
 
 class Density(NamedTuple):
