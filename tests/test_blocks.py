@@ -129,16 +129,8 @@ def test_block_steps_keep_energy_and_follow_the_global_run(cloud_runs):
 
 
 def test_unsupported_block_runs_are_refused_in_one_line():
-    from jaxspmhd import build_setup
     from jaxspmhd.cli import main
-    from jaxspmhd.core.state import Collisionless
-    from jaxspmhd.core.validation import InputError, check_state
 
-    setup = build_setup("sound-wave", n=8, timestep_levels=2)
-    zeros = jnp.zeros((4, 3))
-    dark = Collisionless(zeros, zeros, jnp.ones(4), zeros, jnp.arange(4))
-    with pytest.raises(InputError, match="timestep_levels=2 does not support collision"):
-        check_state(setup.state.replace(collisionless=dark), setup.config)
     with pytest.raises(ValueError, match="kinematic run has one global step"):
         Config(timestep_levels=2, prescribed_velocity=lambda x, t, p: x)
     assert main(["run", "sod", "--set", "timestep_levels=13", "--quiet"]) == 2

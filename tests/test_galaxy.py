@@ -116,13 +116,10 @@ def test_relaxation_seeds_the_ring_and_a_restart_does_not_repeat_it(
     assert all(p.stat().st_size > 20_000 for p in run_dir.glob("galaxy*.png"))
 
 
-def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypatch):
-    """Gas and 800 dark-matter particles under their mutual direct-sum gravity,
-    kinematic field, 10 steps in float64: the dark matter moves, the step obeys its
-    gravity criterion, and the momentum and angular momentum of all particles
-    together are kept to round-off (every force is pairwise and central)."""
-    monkeypatch.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
-    setup = build_setup(
+def live_halo_setup(**options):
+    """The galaxy with 200 gas and 800 dark-matter particles, unrelaxed, to 0.01 Gyr in
+    float64 (galpy's sample drawn in a child process: patch ``hernquist_halo`` first)."""
+    return build_setup(
         "galaxy",
         n=200,
         halo="live",
@@ -132,8 +129,17 @@ def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypa
         n_outputs=1,
         scheme="vector-potential",
         dtype="float64",
-        lorentz=False,
+        **options,
     )
+
+
+def test_live_halo_moves_in_the_leapfrog_and_the_total_momenta_are_kept(monkeypatch):
+    """Gas and 800 dark-matter particles under their mutual direct-sum gravity,
+    kinematic field, 10 steps in float64: the dark matter moves, the step obeys its
+    gravity criterion, and the momentum and angular momentum of all particles
+    together are kept to round-off (every force is pairwise and central)."""
+    monkeypatch.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
+    setup = live_halo_setup(lorentz=False)
     assert setup.config.external_acceleration is None
     run = Run(setup, None, progress=False, chunk_steps=10)
     start = run.steps(0)
@@ -201,3 +207,74 @@ def test_uniform_seed_is_b_x_everywhere(scheme):
     else:
         assert 1.2 < mean_x < 1.55
         assert transverse < 0.2
+
+
+@pytest.fixture(scope="module")
+def live_halo_runs():
+    """The live-halo galaxy (200 gas, 800 dark-matter particles, direct-sum gravity,
+    float64, Lorentz force on) to 0.01 Gyr with global steps and with 5 block levels."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
+    runs = {}
+    for levels in (0, 5):
+        setup = live_halo_setup(timestep_levels=levels)
+        run = Run(setup, None, progress=False, chunk_steps=8)
+        start = run.steps(0)
+        runs[levels] = (setup, start, run.until(0.01, start))
+    mp.undo()
+    return runs
+
+
+def test_block_steps_bin_the_dark_matter_and_follow_the_global_run(live_halo_runs):
+    """Block steps with collisionless particles: the dark matter takes bins of its own
+    C_force sqrt(epsilon / |a|) step (most of it above the smallest), is kicked only at
+    the end of its step with gravity at those particles alone, and follows the global
+    run; the total energy (gravitational included) changes as under global steps and
+    the momentum of all particles is kept to the integration error."""
+    from jaxspmhd.integration.blocks import timestep_bins
+    from jaxspmhd.integration.rates import collisionless_particle_timestep
+    from jaxspmhd.run.diagnostics import global_diagnostics
+
+    setup, start, glob = live_halo_runs[0]
+    _, _, block = live_halo_runs[5]
+    softening = setup.config.self_gravity.softening
+    dark = start.collisionless
+    dt_dark = collisionless_particle_timestep(setup.params, softening, dark.acceleration)
+    bins = np.bincount(np.asarray(timestep_bins(dt_dark, 0.5 * start.dt, 5)), minlength=6)
+
+    def total_energy(state):
+        x, m = state.all_particles("position", "mass")
+        phi = np.asarray(setup.config.self_gravity(x, m)[1])
+        w = 0.5 * float(np.sum(np.asarray(m) * phi))
+        return global_diagnostics(state)["E_tot"] + w
+
+    e0 = total_energy(start)
+    drift_global = (total_energy(glob) - e0) / abs(e0)
+    drift_block = (total_energy(block) - e0) / abs(e0)
+    d0, db = global_diagnostics(start), global_diagnostics(block)
+    m, v = (np.asarray(a) for a in start.all_particles("mass", "velocity"))
+    scale = float(np.sum(m * np.linalg.norm(v, axis=1)))
+    momentum = max(abs(db[f"p_{a}"] - d0[f"p_{a}"]) for a in "xyz") / scale
+    moved = np.linalg.norm(np.asarray(glob.collisionless.position - dark.position), axis=1)
+    apart = np.linalg.norm(
+        np.asarray(block.collisionless.position - glob.collisionless.position), axis=1
+    )
+    print(
+        f"dark bins at the start {bins.tolist()}; energy change: global {drift_global:.3e} "
+        f"({int(glob.step)} steps), block {drift_block:.3e} ({int(block.step)} cycles); "
+        f"momentum {momentum:.1e} of sum m|v|; dark matter apart {apart.max():.2e} kpc "
+        f"after moving up to {moved.max():.2f}"
+    )
+    # measured: bins [0, 0, 0, 92, 224, 484]; energy -1.333e-3 (24 steps), -1.347e-3
+    # (2 cycles); momentum 6.7e-6; dark matter 7.8e-3 kpc apart after moving 2.67 kpc
+    assert float(block.time) == pytest.approx(0.01, rel=1e-12)
+    assert np.count_nonzero(bins) >= 3 and bins[4:].sum() > bins.sum() / 2
+    assert int(block.step) < int(glob.step) / 3
+    assert abs(drift_block - drift_global) < 0.05 * abs(drift_global)
+    assert momentum < 3e-5
+    assert apart.max() < 5e-3 * moved.max()
+    dark_end = block.collisionless
+    limit = float(setup.params.c_force) * np.min(
+        np.sqrt(softening / np.linalg.norm(np.asarray(dark_end.acceleration), axis=1))
+    )
+    assert float(block.dt) <= limit * (1 + 1e-12)

@@ -359,6 +359,69 @@ def test_gravity_of_an_active_set_is_the_full_sum_at_its_rows():
     assert bool(jnp.all(jnp.isfinite(jax.grad(work)(state.position))))
 
 
+def test_tree_walks_only_the_groups_of_its_targets_and_the_dark_rows_are_kept_apart():
+    """A compact target set (the 40 particles nearest one point, a few of the tree's
+    groups): the tree walks those groups only, and the values equal the full walk's;
+    with collisionless particles the rates' gravity at the active gas and dark rows
+    (ids padded with N and M) equals the full evaluation there, and is zero at the
+    other particles of both kinds."""
+    from jaxspmhd import Config, Params
+    from jaxspmhd.core.state import Collisionless
+    from jaxspmhd.gravity import TreeGravity
+    from jaxspmhd.gravity.tree import build_tree, target_groups
+    from jaxspmhd.integration.rates import gravity
+    from jaxspmhd.problems.base import make_state
+
+    x, m = hernquist_cloud(n=3000)
+    n = x.shape[0]
+    near = np.argsort(np.linalg.norm(np.asarray(x) - np.asarray(x[17]), axis=1))[:40]
+    targets = jnp.asarray(near, jnp.int32)
+    solver = TreeGravity(0.05, 2.0)
+    full_acc, full_phi = solver(x, m)
+    acc, phi = solver(x, m, targets=targets)
+    np.testing.assert_allclose(acc, full_acc[targets], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(phi, full_phi[targets], rtol=1e-12, atol=0)
+    tree = build_tree(x, m, 8, 32)
+    chosen = int(jnp.sum(target_groups(tree, targets, 32)))
+    groups = int(tree["n_groups"])
+    print(f"groups walked: {chosen} of {groups}")
+    # gathered into a 16th of the groups' slots
+    assert 0 < chosen <= -(-tree["group_start"].shape[0] // 16) < groups / 10
+
+    gas_n = 1000
+    state = make_state(
+        x[:gas_n],
+        jnp.zeros((gas_n, 3)),
+        m[:gas_n],
+        jnp.ones(gas_n),
+        jnp.full(gas_n, 0.1),
+        dtype="float64",
+    )
+    dark_x = x[gas_n:]
+    state = state.replace(
+        collisionless=Collisionless(
+            dark_x,
+            jnp.zeros_like(dark_x),
+            m[gas_n:],
+            jnp.zeros_like(dark_x),
+            jnp.arange(n - gas_n),
+        )
+    )
+    config = Config(self_gravity=solver)
+    params = Params().astype("float64")
+    rows = jnp.asarray(np.r_[near[near < gas_n], [gas_n] * 5], jnp.int32)
+    dark_ids = near[near >= gas_n] - gas_n
+    dark_rows = jnp.asarray(np.r_[dark_ids, [n - gas_n] * 3], jnp.int32)
+    gas, dark = gravity(config, params, state, 0.0, rows, dark_rows)
+    gas_full, dark_full = gravity(config, params, state, 0.0)
+    g_ids, d_ids = np.asarray(rows[rows < gas_n]), np.asarray(dark_ids)
+    assert len(g_ids) > 0 and len(d_ids) > 0
+    np.testing.assert_allclose(gas[g_ids], gas_full[g_ids], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(dark[d_ids], dark_full[d_ids], rtol=1e-12, atol=0)
+    assert np.all(np.delete(np.asarray(gas), g_ids, axis=0) == 0.0)
+    assert np.all(np.delete(np.asarray(dark), d_ids, axis=0) == 0.0)
+
+
 def test_tree_gradients_match_finite_differences():
     """grad and jvp through the tree (moments and interactions are differentiable, its
     structure piecewise constant) against central differences, in positions (10

@@ -67,11 +67,6 @@ def check_state(state: State, config: Config, *, all_fields: bool = False) -> No
             raise InputError(
                 f"{name} must be > 0, but particle {i} has {name} = {values[i]}"
             )
-    if config.timestep_levels and state.collisionless is not None:
-        raise InputError(
-            f"timestep_levels={config.timestep_levels} does not support collisionless "
-            "particles (a live halo); use timestep_levels=0"
-        )
     if config.eos == "adiabatic":
         u = np.asarray(state.internal_energy)
         if (u < 0).any():

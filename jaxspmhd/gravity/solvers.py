@@ -72,8 +72,8 @@ class TreeGravity:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
     def __call__(self, position, mass, targets=None):
-        # the walk covers every particle; the targets' values are taken from it
-        acc, phi = tree_gravity(
+        # only the groups holding a target are walked and evaluated
+        return tree_gravity(
             position,
             mass,
             self.softening,
@@ -83,7 +83,5 @@ class TreeGravity:
             group_size=self.group_size,
             far_capacity=self.far_capacity,
             near_capacity=self.near_capacity,
+            targets=targets,
         )
-        if targets is None:
-            return acc, phi
-        return acc[targets], phi[targets]

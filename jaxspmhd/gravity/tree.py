@@ -432,6 +432,34 @@ def evaluate_groups(tree, lists, groups, softening, batch: int):
     return out[:, :3] + bad, out[:, 3] + bad
 
 
+TARGET_SHARES = 3
+"""Target groups are gathered into capacities of 1/4, 1/16 and 1/64 of all groups."""
+
+
+def target_groups(tree, targets, group_size: int):
+    """(groups,) bool: the target groups that hold one of ``targets`` (input ids)."""
+    n = tree["position"].shape[0]
+    wanted = jnp.zeros(n, bool).at[targets].set(True)[tree["order"]]
+    members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
+    member = members < tree["group_end"][:, None]
+    return jnp.any(member & wanted[jnp.minimum(members, n - 1)], axis=1)
+
+
+def _gathered(tree, chosen, size: int):
+    """``tree`` with its target groups cut to the ``chosen`` ones, gathered into
+    ``size`` slots (the rest empty); a group count past the capacity stays one, so
+    that overflow is still reported."""
+    n = tree["position"].shape[0]
+    groups = chosen.shape[0]
+    index = jnp.nonzero(chosen, size=size, fill_value=groups)[0]
+    pick = jnp.minimum(index, groups - 1)
+    real = index < groups
+    start = jnp.where(real, tree["group_start"][pick], n).astype(jnp.int32)
+    end = jnp.where(real, tree["group_end"][pick], n).astype(jnp.int32)
+    n_groups = jnp.where(tree["n_groups"] > groups, size + 1, jnp.sum(real))
+    return dict(tree, group_start=start, group_end=end, n_groups=n_groups)
+
+
 def tree_gravity(
     position,
     mass,
@@ -444,10 +472,17 @@ def tree_gravity(
     far_capacity: int = 4096,
     near_capacity: int = 4096,
     batch: int = 256,
+    targets=None,
 ):
     """Accelerations (N, 3) and potentials (N,) of every particle by the tree of the
     module docstring, with one Plummer-equivalent ``softening``; same conventions as
-    :func:`~jaxspmhd.gravity.direct.direct_gravity` (self term left out of Phi)."""
+    :func:`~jaxspmhd.gravity.direct.direct_gravity` (self term left out of Phi).
+
+    ``targets`` (M,) indices, optional: the values (M, 3) and (M,) at those particles
+    only. The groups that hold a target are gathered into the smallest of the
+    capacities G, G/4, G/16, G/64 (G all groups; ``lax.switch``) that holds them and
+    only those are walked and evaluated, so the work after the build follows the
+    targets (a block timestep's active set)."""
     position = jnp.asarray(position)
     n = position.shape[0]
     tree = build_tree(position, mass, leaf_size, group_size)
@@ -455,9 +490,25 @@ def tree_gravity(
     far_capacity = min(far_capacity, tree["start"].shape[0])
     near_capacity = min(near_capacity, n)
     support = SUPPORT_PER_EPSILON * softening
-    lists, groups = walk_groups(
-        tree, theta, support, leaf_size, group_size, far_capacity, near_capacity
-    )
-    acc, phi = evaluate_groups(tree, lists, groups, softening, batch)
+
+    def walked(tree):
+        lists, groups = walk_groups(
+            tree, theta, support, leaf_size, group_size, far_capacity, near_capacity
+        )
+        return evaluate_groups(tree, lists, groups, softening, batch)
+
+    if targets is None:
+        acc, phi = walked(tree)
+    else:
+        chosen = target_groups(tree, targets, group_size)
+        groups = chosen.shape[0]
+        sizes = [-(-groups // 4**k) for k in range(1, TARGET_SHARES + 1)]
+        count = jnp.sum(chosen)
+        branches = [walked] + [
+            lambda tree, size=size: walked(_gathered(tree, chosen, size)) for size in sizes
+        ]
+        index = sum((count <= size).astype(jnp.int32) for size in sizes)
+        acc, phi = lax.switch(index, branches, tree)
+        acc, phi = acc[targets], phi[targets]
     g_const = jnp.asarray(gravitational_constant, position.dtype)
     return g_const * acc, g_const * phi

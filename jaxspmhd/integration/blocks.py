@@ -34,11 +34,17 @@ driver and the traced run are those of global steps.
   and keeps the active ones' rates. A substep with no active particle computes nothing.
   Each capacity is a compiled branch, so a new list shape costs several global-step
   compilations; the driver grows the rows of block runs by an eighth at a time.
-- An active particle's pair force is not returned to its inactive neighbours within
-  the substep, so momentum is kept only to the integration error, not to round-off.
+- Collisionless particles (a live halo) take bins of their own step
+  C_force sqrt(epsilon / |a|), without the limiter (they have no SPH neighbours), drift
+  with the gas each substep and, when active, are kicked with the self-gravity at their
+  own positions; the compacted design asks the solver for the gravity of the active
+  gas and collisionless particles only (``targets``), each set in the capacity of the
+  same share of its size.
+- An active particle's pair force (and its gravity) is not returned to its inactive
+  neighbours within the substep, so momentum is kept only to the integration error,
+  not to round-off.
 
-Not supported: collisionless particles (their gravity-only steps are not binned yet)
-and kinematic runs (one global step; ``Config`` refuses them). Under a plain
+Not supported: kinematic runs (one global step; ``Config`` refuses them). Under a plain
 ``jax.vmap`` over parameters the bins, and so the switch and every choice of a substep,
 are batched and become selects that run every branch; with one step sequence for the
 batch (``simulate(..., batch_axis=...)``) the members share the bins and each branch
@@ -59,6 +65,9 @@ from jaxspmhd.core.state import Config, Params, State
 from jaxspmhd.integration.kdk import StepResult, all_finite
 from jaxspmhd.integration.rates import (
     Rates,
+    collisionless_particle_timestep,
+    collisionless_softening,
+    collisionless_timestep,
     compute_rates,
     particle_timestep,
     rate_fields,
@@ -126,7 +135,7 @@ def _stale_rates(state: State, raw_field) -> Rates:
         state.cleaning_rate,
         state.magnetic_field,
         state.magnetic_divergence,
-        None,
+        None if state.collisionless is None else state.collisionless.acceleration,
         raw_field,
     )
 
@@ -170,11 +179,6 @@ class BlockCycle:
         branch runs once; a list is rebuilt for all when one member needs it, and a
         substep one member's list cannot cover ends the cycle for all."""
         config, scheme = self.config, self.scheme
-        if state.collisionless is not None:
-            raise ValueError(
-                "timestep_levels > 0 does not support collisionless particles yet "
-                "(use timestep_levels=0 with a live halo)"
-            )
         levels = config.timestep_levels
         substeps = 2**levels
         box, support = config.box, config.kernel.support
@@ -189,18 +193,38 @@ class BlockCycle:
         )
         bins = limited_bins(timestep_bins(dt_own, base, levels), nbr, levels, batch_axis)
         sizes = capacities(n, config.timestep_design)
+        dark = state.collisionless
+        dark_bins = dark_sizes = softening = None
+        if dark is not None:
+            m = dark.n_particles
+            softening = collisionless_softening(config)
+            dark_dt = collisionless_particle_timestep(params, softening, dark.acceleration)
+            dark_bins = shared_min(timestep_bins(dark_dt, base, levels), batch_axis)
+            dark_sizes = tuple(-(-m // 2**k) for k in range(len(sizes)))
         if rebuild is None:
             rebuild = lambda a, x, h: (nbr, a)  # noqa: E731
 
-        def rates_of(predicted: State, nbr, active, raw, t_sub) -> Rates:
+        def rates_of(predicted: State, nbr, active, dark_active, raw, t_sub) -> Rates:
             count = jnp.sum(active.astype(jnp.int32))
+            fits = [count <= size for size in sizes]
+            if dark_active is not None:
+                dark_count = jnp.sum(dark_active.astype(jnp.int32))
+                fits = [
+                    f & (dark_count <= d) for f, d in zip(fits, dark_sizes, strict=True)
+                ]
+                count = count + dark_count
 
             def full(p, nbr):
                 return compute_rates(config, params, p, nbr, t_sub, scheme)
 
-            def compacted(size):
+            def compacted(k):
                 def branch(p, nbr):
-                    rows = jnp.nonzero(active, size=size, fill_value=n)[0]
+                    rows = jnp.nonzero(active, size=sizes[k], fill_value=n)[0]
+                    dark_rows = None
+                    if dark_active is not None:
+                        dark_rows = jnp.nonzero(
+                            dark_active, size=dark_sizes[k], fill_value=m
+                        )[0].astype(jnp.int32)
                     return compute_rates(
                         config,
                         params,
@@ -210,25 +234,31 @@ class BlockCycle:
                         scheme,
                         rows=rows.astype(jnp.int32),
                         raw_field=raw,
+                        dark_rows=dark_rows,
                     )
 
                 return branch
 
             branches = [lambda p, nbr: _stale_rates(p, raw), full]
-            branches += [compacted(size) for size in sizes[1:]]
-            # 0: nothing active; else the smallest capacity that holds the active set
-            index = jnp.where(
-                count == 0, 0, sum((count <= size).astype(jnp.int32) for size in sizes)
-            )
+            branches += [compacted(k) for k in range(1, len(sizes))]
+            # 0: nothing active; else the smallest capacity that holds the active sets
+            index = jnp.where(count == 0, 0, sum(f.astype(jnp.int32) for f in fits))
             return lax.switch(index, branches, predicted, nbr)
 
-        def substep(s, carry):
-            current, raw, bins, nbr, aux, ok = carry
+        def phase(s, bins):
+            """Whether each particle's step ends with substep s, the time since it
+            began and half the step."""
             period = jnp.left_shift(jnp.int32(1), bins)
             elapsed = s + 1 - (s // period) * period
-            active = elapsed == period
-            tau = elapsed.astype(dtype) * base
-            half = 0.5 * period.astype(dtype) * base
+            return (
+                elapsed == period,
+                elapsed.astype(dtype) * base,
+                0.5 * period.astype(dtype) * base,
+            )
+
+        def substep(s, carry):
+            current, raw, bins, dark_bins, nbr, aux, ok = carry
+            active, tau, half = phase(s, bins)
             t_sub = jnp.where(s + 1 == substeps, t_end, state.time + (s + 1) * base)
             v_half = current.velocity + half[:, None] * current.acceleration
             x_new = box.wrap(current.position + base * v_half)
@@ -240,6 +270,16 @@ class BlockCycle:
                 magnetic=current.magnetic + tau[:, None] * current.magnetic_rate,
                 cleaning=current.cleaning + tau * current.cleaning_rate,
             )
+            dark_active = None
+            if dark is not None:
+                # the collisionless drift; gravity reads positions only
+                dark_now = current.collisionless
+                dark_active, _, dark_half = phase(s, dark_bins)
+                dark_v_half = dark_now.velocity + dark_half[:, None] * dark_now.acceleration
+                dark_x = box.wrap(dark_now.position + base * dark_v_half)
+                predicted = predicted.replace(
+                    collisionless=dark_now.replace(position=dark_x)
+                )
 
             def attempt(i, tried):
                 # Attempt 0 on the list (rebuilt first if the drift leaves it); attempt
@@ -256,7 +296,7 @@ class BlockCycle:
                     nbr, aux = covering_list(
                         nbr, aux, x_new, h_build, box, support, rebuild, i == 0, batch_axis
                     )
-                    new_rates = rates_of(predicted, nbr, active, raw, t_sub)
+                    new_rates = rates_of(predicted, nbr, active, dark_active, raw, t_sub)
                     h = jnp.where(
                         active, new_rates.smoothing_length, current.smoothing_length
                     )
@@ -305,8 +345,30 @@ class BlockCycle:
                 wanted,
             )
             raw = jnp.where(active[:, None], rates.raw_magnetic_field, raw)
+            if dark is not None:
+                new, dark_bins = dark_kicked(
+                    new, dark_active, dark_v_half, dark_half, dark_x, dark_bins, rates
+                )
             ok = every_member(ok & valid, batch_axis)
-            return new, raw, jnp.where(active, lowered, bins), nbr, aux, ok
+            return new, raw, jnp.where(active, lowered, bins), dark_bins, nbr, aux, ok
+
+        def dark_kicked(new: State, active, v_half, half, x, bins, rates: Rates):
+            """The collisionless particles after a substep: all drifted to ``x``, the
+            active ones kicked (the closing half kick with their new gravity and the
+            opening one of their next step) and moved to a smaller bin if their new
+            step asks for it."""
+            dark_now = new.collisionless
+            acc = jnp.where(
+                active[:, None], rates.collisionless_acceleration, dark_now.acceleration
+            )
+            velocity = jnp.where(
+                active[:, None], v_half + half[:, None] * acc, dark_now.velocity
+            )
+            dt_new = collisionless_particle_timestep(params, softening, acc)
+            wanted = jnp.minimum(bins, timestep_bins(dt_new, base, levels))
+            bins = shared_min(jnp.where(active, wanted, bins), batch_axis)
+            dark_new = dark_now.replace(position=x, velocity=velocity, acceleration=acc)
+            return new.replace(collisionless=dark_new), bins
 
         def kicked(current: State, v_half, half, rates: Rates) -> dict:
             """The fields of every particle as if active: the closing half kick with the
@@ -336,16 +398,19 @@ class BlockCycle:
         # particles' field loops read where a neighbour is not active.
         held = Density(state.density, state.smoothing_length, state.omega, state.omega)
         raw = scheme.field(config, params, state, held, nbr).raw_field
-        current, _, _, nbr, aux, ok = lax.fori_loop(
-            0, substeps, guarded, (state, raw, bins, nbr, aux, jnp.asarray(True))
+        current, _, _, _, nbr, aux, ok = lax.fori_loop(
+            0,
+            substeps,
+            guarded,
+            (state, raw, bins, dark_bins, nbr, aux, jnp.asarray(True)),
         )
-        final = current.replace(
-            time=t_end,
-            step=state.step + 1,
-            dt=timestep(
-                params, current.smoothing_length, current.signal_speed, current.acceleration
-            ),
+        dt = timestep(
+            params, current.smoothing_length, current.signal_speed, current.acceleration
         )
+        if dark is not None:
+            dark_acc = current.collisionless.acceleration
+            dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark_acc))
+        final = current.replace(time=t_end, step=state.step + 1, dt=dt)
         finite = all_finite(final)
         kept = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), final, state)
         return StepResult(kept, ok, finite), nbr, aux

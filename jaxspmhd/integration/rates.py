@@ -61,14 +61,15 @@ def density_of(config: Config, state: State, nbr: NeighbourList, iterations=None
     )
 
 
-def gravity(config: Config, params: Params, state: State, time, rows=None):
+def gravity(config: Config, params: Params, state: State, time, rows=None, dark_rows=None):
     """The gravitational accelerations of the gas and of the collisionless particles
     (None without them; each entry None where no gravity acts): the external field
     at each particle, plus the self-gravity of all particles together, gas and
     collisionless, from one call of the solver on both sets.
 
-    ``rows`` (M,) gas ids padded with N (a block timestep's active set, without
-    collisionless particles): self-gravity at those particles only, zero elsewhere."""
+    ``rows`` (K,) gas ids padded with N and, with collisionless particles,
+    ``dark_rows`` (L,) their ids padded with M (a block timestep's active sets):
+    self-gravity at those particles only, zero elsewhere."""
     dark = state.collisionless
     gas = dark_acc = None
     if config.external_acceleration is not None:
@@ -77,11 +78,24 @@ def gravity(config: Config, params: Params, state: State, time, rows=None):
             dark_acc = config.external_acceleration(dark.position, time, params)
     if config.self_gravity is not None:
         n = state.n_particles
-        if rows is not None and dark is None:
+        if rows is not None and (dark is None or dark_rows is not None):
             # padding targets particle 0 (finite values, derivatives included), dropped
             targets = jnp.where(rows < n, rows, 0)
-            at_rows = config.self_gravity(state.position, state.mass, targets=targets)[0]
-            own = jnp.zeros_like(state.position).at[rows].set(at_rows, mode="drop")
+            if dark is None:
+                at = config.self_gravity(state.position, state.mass, targets=targets)[0]
+            else:
+                m = dark.n_particles
+                dark_targets = jnp.where(dark_rows < m, dark_rows + n, 0)
+                at = config.self_gravity(
+                    *state.all_particles("position", "mass"),
+                    targets=jnp.concatenate([targets, dark_targets]),
+                )[0]
+                k = rows.shape[0]
+                dark_self = jnp.zeros_like(dark.position)
+                dark_self = dark_self.at[dark_rows].set(at[k:], mode="drop")
+                dark_acc = dark_self if dark_acc is None else dark_acc + dark_self
+                at = at[:k]
+            own = jnp.zeros_like(state.position).at[rows].set(at, mode="drop")
         else:
             both = config.self_gravity(*state.all_particles("position", "mass"))[0]
             own = both[:n]
@@ -102,6 +116,7 @@ def compute_rates(
     scheme=HYDRO,
     rows=None,
     raw_field=None,
+    dark_rows=None,
 ) -> Rates:
     """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
     d alpha/dt and the induction rates.
@@ -114,7 +129,9 @@ def compute_rates(
     ones read their neighbours' B, except that with ``raw_field`` (N, 3), the other
     particles' unsmoothed B, the vector potential's curl and smoothing run over the
     active rows too (not with the resistivity switch, whose alpha_B every pair reads).
-    The rates' ``raw_magnetic_field`` is the unsmoothed B."""
+    The rates' ``raw_magnetic_field`` is the unsmoothed B. ``dark_rows`` (L,)
+    (collisionless ids padded with M), with ``rows``: the collisionless particles whose
+    gravity is wanted; the others get zero."""
     loops = nbr if rows is None else ActiveRows(nbr, rows)
     dens = density_of(config, state, loops)
     if rows is not None:
@@ -165,7 +182,7 @@ def compute_rates(
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
-    gas_gravity, dark_gravity = gravity(config, params, state, time, rows)
+    gas_gravity, dark_gravity = gravity(config, params, state, time, rows, dark_rows)
     if gas_gravity is not None:
         acc = acc + gas_gravity
     if config.viscosity_switch:
@@ -239,13 +256,30 @@ def particle_timestep(params: Params, smoothing_length, signal_speed, accelerati
     return jnp.where(eta > 0, jnp.minimum(dt, dt_diffusion), dt)
 
 
-def collisionless_timestep(params: Params, softening, acceleration):
-    """dt = C_force sqrt(epsilon / |a|) over the collisionless particles (the gravity-only
-    form of the force criterion, with the softening length for h, as in GADGET-2,
-    Springel 2005)."""
+def collisionless_particle_timestep(params: Params, softening, acceleration):
+    """(M,) dt = C_force sqrt(epsilon / |a|) of each collisionless particle (the
+    gravity-only form of the force criterion, with the softening length for h, as in
+    GADGET-2, Springel 2005)."""
     acc = jnp.sqrt(jnp.sum(acceleration**2, axis=-1))
     tiny = jnp.finfo(acc.dtype).tiny
-    return params.c_force * jnp.min(jnp.sqrt(softening / jnp.maximum(acc, tiny)))
+    return params.c_force * jnp.sqrt(softening / jnp.maximum(acc, tiny))
+
+
+def collisionless_timestep(params: Params, softening, acceleration):
+    """The smallest :func:`collisionless_particle_timestep`."""
+    return jnp.min(collisionless_particle_timestep(params, softening, acceleration))
+
+
+def collisionless_softening(config: Config) -> float:
+    """The softening length of ``config``'s self-gravity, which sets the collisionless
+    particles' timestep; an error without one."""
+    softening = getattr(config.self_gravity, "softening", None)
+    if softening is None:
+        raise ValueError(
+            "collisionless particles need Config.self_gravity, a solver with a "
+            "softening (their timestep is C_force sqrt(softening / |a|))"
+        )
+    return softening
 
 
 def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> State:
@@ -253,12 +287,7 @@ def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> S
     dark = state.collisionless
     if dark is not None:
         dark = dark.replace(acceleration=rates.collisionless_acceleration)
-        softening = getattr(config.self_gravity, "softening", None)
-        if softening is None:
-            raise ValueError(
-                "collisionless particles need Config.self_gravity, a solver with a "
-                "softening (their timestep is C_force sqrt(softening / |a|))"
-            )
+        softening = collisionless_softening(config)
         dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark.acceleration))
     return state.replace(**rate_fields(rates), dt=dt, collisionless=dark)
 
