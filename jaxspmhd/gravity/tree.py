@@ -482,7 +482,8 @@ def tree_gravity(
     only. The groups that hold a target are gathered into the smallest of the
     capacities G, G/4, G/16, G/64 (G all groups; ``lax.switch``) that holds them and
     only those are walked and evaluated, so the work after the build follows the
-    targets (a block timestep's active set)."""
+    targets (a block timestep's active set). Under a plain ``jax.vmap`` with batched
+    positions the choice is batched too and every capacity's walk runs."""
     position = jnp.asarray(position)
     n = position.shape[0]
     tree = build_tree(position, mass, leaf_size, group_size)
