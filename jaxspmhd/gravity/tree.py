@@ -243,6 +243,16 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     )
 
 
+def group_members(tree, group_size: int):
+    """(groups, group_size) sorted ids of each target group's particles, the slots
+    past a group's end repeating the last particle, and the (groups, group_size) mask
+    of the real ones."""
+    n = tree["position"].shape[0]
+    members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
+    member = members < tree["group_end"][:, None]
+    return jnp.where(member, members, n - 1), member
+
+
 def walk_groups(
     tree,
     theta,
@@ -260,10 +270,7 @@ def walk_groups(
     by one scatter; the loop runs until every group has passed the last node (a vmapped
     loop would select whole carried lists per iteration instead)."""
     x = lax.stop_gradient(tree["position"])
-    n = x.shape[0]
-    members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
-    member = members < tree["group_end"][:, None]
-    members = jnp.where(member, members, n - 1)
+    members, member = group_members(tree, group_size)
     x_members = x[members]
     lo = jnp.min(jnp.where(member[..., None], x_members, jnp.inf), axis=1)
     hi = jnp.max(jnp.where(member[..., None], x_members, -jnp.inf), axis=1)
@@ -440,9 +447,8 @@ def target_groups(tree, targets, group_size: int):
     """(groups,) bool: the target groups that hold one of ``targets`` (input ids)."""
     n = tree["position"].shape[0]
     wanted = jnp.zeros(n, bool).at[targets].set(True)[tree["order"]]
-    members = tree["group_start"][:, None] + jnp.arange(group_size)[None]
-    member = members < tree["group_end"][:, None]
-    return jnp.any(member & wanted[jnp.minimum(members, n - 1)], axis=1)
+    members, member = group_members(tree, group_size)
+    return jnp.any(member & wanted[members], axis=1)
 
 
 def _gathered(tree, chosen, size: int):

@@ -67,11 +67,10 @@ from jaxspmhd.integration.rates import (
     Rates,
     collisionless_particle_timestep,
     collisionless_softening,
-    collisionless_timestep,
     compute_rates,
     particle_timestep,
     rate_fields,
-    timestep,
+    run_timestep,
     viscosity_alpha,
 )
 from jaxspmhd.neighbours.lists import (
@@ -404,12 +403,14 @@ class BlockCycle:
             guarded,
             (state, raw, bins, dark_bins, nbr, aux, jnp.asarray(True)),
         )
-        dt = timestep(
-            params, current.smoothing_length, current.signal_speed, current.acceleration
+        dt = run_timestep(
+            config,
+            params,
+            current.smoothing_length,
+            current.signal_speed,
+            current.acceleration,
+            None if dark is None else current.collisionless.acceleration,
         )
-        if dark is not None:
-            dark_acc = current.collisionless.acceleration
-            dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark_acc))
         final = current.replace(time=t_end, step=state.step + 1, dt=dt)
         finite = all_finite(final)
         kept = jax.tree_util.tree_map(lambda a, b: jnp.where(ok, a, b), final, state)

@@ -81,27 +81,24 @@ def gravity(config: Config, params: Params, state: State, time, rows=None, dark_
         if rows is not None and (dark is None or dark_rows is not None):
             # padding targets particle 0 (finite values, derivatives included), dropped
             targets = jnp.where(rows < n, rows, 0)
-            if dark is None:
-                at = config.self_gravity(state.position, state.mass, targets=targets)[0]
-            else:
+            if dark is not None:
                 m = dark.n_particles
                 dark_targets = jnp.where(dark_rows < m, dark_rows + n, 0)
-                at = config.self_gravity(
-                    *state.all_particles("position", "mass"),
-                    targets=jnp.concatenate([targets, dark_targets]),
-                )[0]
-                k = rows.shape[0]
+                targets = jnp.concatenate([targets, dark_targets])
+            at = config.self_gravity(
+                *state.all_particles("position", "mass"), targets=targets
+            )[0]
+            k = rows.shape[0]
+            own = jnp.zeros_like(state.position).at[rows].set(at[:k], mode="drop")
+            if dark is not None:
                 dark_self = jnp.zeros_like(dark.position)
                 dark_self = dark_self.at[dark_rows].set(at[k:], mode="drop")
-                dark_acc = dark_self if dark_acc is None else dark_acc + dark_self
-                at = at[:k]
-            own = jnp.zeros_like(state.position).at[rows].set(at, mode="drop")
         else:
             both = config.self_gravity(*state.all_particles("position", "mass"))[0]
-            own = both[:n]
-            if dark is not None:
-                dark_acc = both[n:] if dark_acc is None else dark_acc + both[n:]
+            own, dark_self = both[:n], both[n:]
         gas = own if gas is None else gas + own
+        if dark is not None:
+            dark_acc = dark_self if dark_acc is None else dark_acc + dark_self
     if dark is not None and dark_acc is None:
         dark_acc = jnp.zeros_like(dark.position)
     return gas, dark_acc
@@ -282,13 +279,37 @@ def collisionless_softening(config: Config) -> float:
     return softening
 
 
+def run_timestep(
+    config: Config,
+    params: Params,
+    smoothing_length,
+    signal_speed,
+    acceleration,
+    collisionless_acceleration=None,
+):
+    """The run's dt: :func:`timestep` over the gas and, given the collisionless
+    particles' accelerations, the smaller of it and :func:`collisionless_timestep`."""
+    dt = timestep(params, smoothing_length, signal_speed, acceleration)
+    if collisionless_acceleration is None:
+        return dt
+    softening = collisionless_softening(config)
+    return jnp.minimum(
+        dt, collisionless_timestep(params, softening, collisionless_acceleration)
+    )
+
+
 def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> State:
-    dt = timestep(params, rates.smoothing_length, rates.signal_speed, rates.acceleration)
     dark = state.collisionless
     if dark is not None:
         dark = dark.replace(acceleration=rates.collisionless_acceleration)
-        softening = collisionless_softening(config)
-        dt = jnp.minimum(dt, collisionless_timestep(params, softening, dark.acceleration))
+    dt = run_timestep(
+        config,
+        params,
+        rates.smoothing_length,
+        rates.signal_speed,
+        rates.acceleration,
+        None if dark is None else dark.acceleration,
+    )
     return state.replace(**rate_fields(rates), dt=dt, collisionless=dark)
 
 
