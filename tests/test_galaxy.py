@@ -278,3 +278,40 @@ def test_block_steps_bin_the_dark_matter_and_follow_the_global_run(live_halo_run
         np.sqrt(softening / np.linalg.norm(np.asarray(dark_end.acceleration), axis=1))
     )
     assert float(block.dt) <= limit * (1 + 1e-12)
+
+
+def test_block_steps_call_gravity_once_per_substep_as_in_each_capacity(monkeypatch):
+    """A solver whose cost follows its targets (the tree) is called once per substep
+    at all active particles, before the capacity switch. The cycle equals, to
+    round-off, the one that calls the solver inside each capacity's branch: here the
+    direct sum, with and without that flag (the tree's targets are checked against
+    its full walk in tests/test_gravity.py)."""
+    from jaxspmhd.gravity import DirectGravity
+
+    class DirectOnce(DirectGravity):
+        cost_follows_targets = True
+
+    monkeypatch.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
+    # a small softening gives the dark matter the shortest steps, so that some
+    # substeps have active dark matter and no active gas
+    setup = live_halo_setup(timestep_levels=3, softening=0.05)
+    direct = setup.config.self_gravity
+    assert type(direct) is DirectGravity
+    fields = {f.name: getattr(direct, f.name) for f in dataclasses.fields(direct)}
+    once = dataclasses.replace(
+        setup, config=dataclasses.replace(setup.config, self_gravity=DirectOnce(**fields))
+    )
+    ends = []
+    for s in (once, setup):
+        run = Run(s, None, progress=False, chunk_steps=2)
+        ends.append(run.steps(2, run.steps(0)))
+    hoisted, in_branches = ends
+    assert float(hoisted.time) == float(in_branches.time) > 0
+    pairs = [(hoisted, in_branches, n) for n in ("position", "velocity", "magnetic")]
+    pairs += [
+        (hoisted.collisionless, in_branches.collisionless, n)
+        for n in ("position", "velocity", "acceleration")
+    ]
+    for a, b, name in pairs:
+        a, b = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name

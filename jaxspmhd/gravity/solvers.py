@@ -7,6 +7,7 @@ timestep's active set."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from jaxspmhd.gravity.direct import DEFAULT_CHUNK, direct_gravity
 from jaxspmhd.gravity.tree import tree_gravity
@@ -62,6 +63,8 @@ class TreeGravity:
     group_size: int = 32
     far_capacity: int = 4096
     near_capacity: int = 4096
+    # its cost follows the groups holding a target, not the length of ``targets``
+    cost_follows_targets: ClassVar[bool] = True
 
     def __post_init__(self):
         _check_softening_and_constant(self.softening, self.gravitational_constant)

@@ -38,8 +38,12 @@ driver and the traced run are those of global steps.
   C_force sqrt(epsilon / |a|), without the limiter (they have no SPH neighbours), drift
   with the gas each substep and, when active, are kicked with the self-gravity at their
   own positions; the compacted design asks the solver for the gravity of the active
-  gas and collisionless particles only (``targets``), each set in the capacity of the
-  same share of its size.
+  gas and collisionless particles only (``targets``). A solver whose cost follows its
+  targets (the tree, which walks only the groups holding one) is called once per
+  substep with every active particle, before the capacity switch, so the switch's
+  branches share one compiled tree; any other (the direct sum, whose cost is the
+  length of ``targets``) is called inside each branch with the active sets in the
+  capacity of the same share of their sizes.
 - An active particle's pair force (and its gravity) is not returned to its inactive
   neighbours within the substep, so momentum is kept only to the integration error,
   not to round-off.
@@ -68,6 +72,7 @@ from jaxspmhd.integration.rates import (
     collisionless_particle_timestep,
     collisionless_softening,
     compute_rates,
+    gravity,
     particle_timestep,
     rate_fields,
     run_timestep,
@@ -203,10 +208,40 @@ class BlockCycle:
         if rebuild is None:
             rebuild = lambda a, x, h: (nbr, a)  # noqa: E731
 
+        # A solver whose cost follows its targets (the tree) is called once per
+        # substep, at every active particle, before the capacity switch: inside it,
+        # each capacity compiled a copy of the solver with its own switch.
+        one_gravity = len(sizes) > 1 and getattr(
+            config.self_gravity, "cost_follows_targets", False
+        )
+
+        def active_gravity(predicted: State, active, dark_active, t_sub):
+            """The gravity of the active gas and collisionless particles (zero at the
+            others), or zeros when nothing is active."""
+            rows = jnp.nonzero(active, size=n, fill_value=n)[0].astype(jnp.int32)
+            dark_rows = None
+            any_active = jnp.any(active)
+            if dark_active is not None:
+                dark_rows = jnp.nonzero(dark_active, size=m, fill_value=m)[0]
+                dark_rows = dark_rows.astype(jnp.int32)
+                any_active = any_active | jnp.any(dark_active)
+            return lax.cond(
+                any_active,
+                lambda p: gravity(config, params, p, t_sub, rows, dark_rows),
+                lambda p: (
+                    jnp.zeros_like(p.position),
+                    None if dark is None else jnp.zeros_like(p.collisionless.position),
+                ),
+                predicted,
+            )
+
         def rates_of(predicted: State, nbr, active, dark_active, raw, t_sub) -> Rates:
             count = jnp.sum(active.astype(jnp.int32))
             fits = [count <= size for size in sizes]
-            if dark_active is not None:
+            gravity_field = None
+            if one_gravity:
+                gravity_field = active_gravity(predicted, active, dark_active, t_sub)
+            elif dark_active is not None:
                 dark_count = jnp.sum(dark_active.astype(jnp.int32))
                 fits = [
                     f & (dark_count <= d) for f, d in zip(fits, dark_sizes, strict=True)
@@ -214,13 +249,15 @@ class BlockCycle:
                 count = count + dark_count
 
             def full(p, nbr):
-                return compute_rates(config, params, p, nbr, t_sub, scheme)
+                return compute_rates(
+                    config, params, p, nbr, t_sub, scheme, gravity_field=gravity_field
+                )
 
             def compacted(k):
                 def branch(p, nbr):
                     rows = jnp.nonzero(active, size=sizes[k], fill_value=n)[0]
                     dark_rows = None
-                    if dark_active is not None:
+                    if dark_active is not None and not one_gravity:
                         dark_rows = jnp.nonzero(
                             dark_active, size=dark_sizes[k], fill_value=m
                         )[0].astype(jnp.int32)
@@ -234,6 +271,7 @@ class BlockCycle:
                         rows=rows.astype(jnp.int32),
                         raw_field=raw,
                         dark_rows=dark_rows,
+                        gravity_field=gravity_field,
                     )
 
                 return branch
@@ -242,7 +280,11 @@ class BlockCycle:
             branches += [compacted(k) for k in range(1, len(sizes))]
             # 0: nothing active; else the smallest capacity that holds the active sets
             index = jnp.where(count == 0, 0, sum(f.astype(jnp.int32) for f in fits))
-            return lax.switch(index, branches, predicted, nbr)
+            rates = lax.switch(index, branches, predicted, nbr)
+            if one_gravity and dark is not None:
+                # the collisionless particles' gravity, also when no gas is active
+                rates = rates._replace(collisionless_acceleration=gravity_field[1])
+            return rates
 
         def phase(s, bins):
             """Whether each particle's step ends with substep s, the time since it

@@ -114,6 +114,7 @@ def compute_rates(
     rows=None,
     raw_field=None,
     dark_rows=None,
+    gravity_field=None,
 ) -> Rates:
     """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
     d alpha/dt and the induction rates.
@@ -128,7 +129,8 @@ def compute_rates(
     active rows too (not with the resistivity switch, whose alpha_B every pair reads).
     The rates' ``raw_magnetic_field`` is the unsmoothed B. ``dark_rows`` (L,)
     (collisionless ids padded with M), with ``rows``: the collisionless particles whose
-    gravity is wanted; the others get zero."""
+    gravity is wanted; the others get zero. ``gravity_field``, optional: the pair
+    :func:`gravity` returns, computed by the caller for these rows."""
     loops = nbr if rows is None else ActiveRows(nbr, rows)
     dens = density_of(config, state, loops)
     if rows is not None:
@@ -179,7 +181,9 @@ def compute_rates(
     )
     acc = hydro.acceleration if config.hydro_forces else jnp.zeros_like(hydro.acceleration)
     du = hydro.energy_rate if config.hydro_forces else jnp.zeros_like(hydro.energy_rate)
-    gas_gravity, dark_gravity = gravity(config, params, state, time, rows, dark_rows)
+    if gravity_field is None:
+        gravity_field = gravity(config, params, state, time, rows, dark_rows)
+    gas_gravity, dark_gravity = gravity_field
     if gas_gravity is not None:
         acc = acc + gas_gravity
     if config.viscosity_switch:
