@@ -9,6 +9,8 @@ draws the galaxy's figures."""
 
 import dataclasses
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from conftest import hernquist_halo_in_child
@@ -315,3 +317,35 @@ def test_block_steps_call_gravity_once_per_substep_as_in_each_capacity(monkeypat
     for a, b, name in pairs:
         a, b = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name
+
+
+def test_energy_budget_splits_the_gravity_work_from_the_isothermal_loss(monkeypatch):
+    """The energy budget of a live-halo galaxy state: the gravity's work on the gas
+    and the dark matter is what the potential energy gives up (dW/dt from forward
+    mode through the direct sum's W, along every particle's velocity), and with the
+    isothermal gas dE_therm is zero, so the total rate is the pressure and viscosity
+    work on the gas, of which the viscosity's share only removes energy."""
+    from jaxspmhd.studies.energy_budget import energy_budget
+
+    monkeypatch.setattr(galaxy, "hernquist_halo", hernquist_halo_in_child)
+    setup = live_halo_setup(lorentz=False)
+    state = setup.state
+    x, m, v = state.all_particles("position", "mass", "velocity")
+    solver = setup.config.self_gravity
+
+    def potential_energy(x):
+        return 0.5 * jnp.sum(m * solver(x, m)[1])
+
+    _, dw = jax.jvp(potential_energy, (x,), (v,))
+    budget = energy_budget(setup, state)
+    print({k: f"{val:.6e}" for k, val in budget.items()})
+    assert budget["dW"] == pytest.approx(float(dw), rel=1e-10)
+    assert abs(budget["dE_kin_collisionless"]) > 0.1 * abs(budget["dE_kin_gravity"])
+    assert budget["dE_therm"] == 0.0
+    assert budget["dE_tot"] == pytest.approx(
+        budget["dE_kin_hydro"] + budget["dE_kin_lorentz"] + budget["dE_mag"], rel=1e-12
+    )
+    # the viscosity only removes kinetic energy (each pair's term is <= 0); on this
+    # unrelaxed state it is nearly all of the hydrodynamic work (measured -2.697e14
+    # of -2.693e14)
+    assert budget["dE_kin_viscosity"] < 0.0

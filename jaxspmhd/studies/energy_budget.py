@@ -9,7 +9,14 @@ the vector potential): positions moving with v, the evolved field with its rate.
 sum of the three is the rate at which the discretisation gains or loses energy; the
 magnetic rate plus the Lorentz work is the part that the induction and the force do not
 exchange, and ``divb_correction_work`` the part of the Lorentz work done by the
--B (div B) correction, which is not a stress divergence. Run as
+-B (div B) correction, which is not a stress divergence. With gravity, its work on the
+gas and on the collisionless particles (``dE_kin_gravity``, ``dE_kin_collisionless``)
+is what the potential energy gives up, dW/dt = -(their sum), so ``dE_kin_hydro`` is
+the pressure and viscosity work alone and ``dE_tot`` the rate of E_kin + E_therm +
+E_mag + W; ``dE_kin_viscosity`` is the viscosity's share of ``dE_kin_hydro`` (the
+rates with it off). With an isothermal gas dE_therm is zero: ``dE_tot`` is then the
+work of pressure and viscosity that the isothermal equation of state does not return
+as heat. Run as
 ``python -m jaxspmhd.studies.energy_budget SNAPSHOT``.
 """
 
@@ -22,7 +29,7 @@ import jax
 import jax.numpy as jnp
 
 from jaxspmhd.core.options import parse_assignments
-from jaxspmhd.integration.rates import compute_rates, density_of
+from jaxspmhd.integration.rates import compute_rates, density_of, gravity
 from jaxspmhd.neighbours.lists import build_neighbour_list
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.sph.mhd import magnetic_energy
@@ -78,29 +85,52 @@ def energy_budget(setup, state) -> dict[str, float]:
     uncorrected = compute_rates(
         config, params.replace(divb_correction=0.0), state, nbr, state.time, scheme
     )
+    gas_gravity, dark_gravity = gravity(config, params, state, state.time)
+    gravity_work = 0.0 if gas_gravity is None else work(gas_gravity)
+    dark_work = 0.0
+    if dark_gravity is not None:
+        dark = state.collisionless
+        dark_work = jnp.sum(dark.mass * jnp.sum(dark.velocity * dark_gravity, axis=-1))
+    hydro_acceleration = without.acceleration
+    if gas_gravity is not None:
+        hydro_acceleration = hydro_acceleration - gas_gravity
+    inviscid = compute_rates(
+        config.replace(lorentz_force=False, viscosity_switch=False),
+        params.replace(alpha=0.0, beta=0.0),
+        state,
+        nbr,
+        state.time,
+        scheme,
+    )
     out = {
         "t": state.time,
-        "dE_kin_hydro": work(without.acceleration),
+        "dE_kin_hydro": work(hydro_acceleration),
+        "dE_kin_viscosity": work(without.acceleration - inviscid.acceleration),
+        "dE_kin_gravity": gravity_work,
+        "dE_kin_collisionless": dark_work,
+        "dW": -(gravity_work + dark_work),
         "dE_kin_lorentz": lorentz,
         "dE_therm": jnp.sum(m * rates.energy_rate),
         "dE_mag": d_mag,
         "dE_mag_plus_lorentz_work": d_mag + lorentz,
         "divb_correction_work": work(rates.acceleration - uncorrected.acceleration),
     }
+    # the gravity's work and dW/dt cancel
     out["dE_tot"] = out["dE_kin_hydro"] + lorentz + out["dE_therm"] + d_mag
     return {k: float(v) for k, v in out.items()}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("snapshot")
+    parser.add_argument("snapshot", nargs="+")
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="change an option"
     )
     args = parser.parse_args(argv)
     overrides = parse_assignments(args.set)
-    setup, state, _ = setup_from_snapshot(args.snapshot, **overrides)
-    print(json.dumps(energy_budget(setup, state), indent=1))
+    for path in args.snapshot:
+        setup, state, _ = setup_from_snapshot(path, **overrides)
+        print(json.dumps(energy_budget(setup, state), indent=1), flush=True)
     return 0
 
 
