@@ -17,7 +17,7 @@ E_mag + W; ``dE_kin_viscosity`` is the viscosity's share of ``dE_kin_hydro`` (th
 rates with it off). With an isothermal gas dE_therm is zero: ``dE_tot`` is then the
 work of pressure and viscosity that the isothermal equation of state does not return
 as heat. Run as
-``python -m jaxspmhd.studies.energy_budget SNAPSHOT``.
+``python -m jaxspmhd.studies.energy_budget SNAPSHOT [SNAPSHOT ...]``.
 """
 
 from __future__ import annotations
@@ -68,39 +68,35 @@ def energy_budget(setup, state) -> dict[str, float]:
     """The energy rates of ``state`` (a state of ``setup``'s run), as floats."""
     config, scheme, params = setup.config, setup.scheme, setup.params
     nbr = evaluation_list(config, state)
-    rates = compute_rates(config, params, state, nbr, state.time, scheme)
-    without = compute_rates(
-        config.replace(lorentz_force=False), params, state, nbr, state.time, scheme
-    )
-    m = state.mass
+    # gravity reads positions and masses only: one evaluation for every variant below
+    gas_gravity, dark_gravity = gravity_field = gravity(config, params, state, state.time)
 
-    def work(acc):
-        return jnp.sum(m * jnp.sum(state.velocity * acc, axis=-1))
+    def rates_of(config=config, params=params):
+        return compute_rates(
+            config, params, state, nbr, state.time, scheme, gravity_field=gravity_field
+        )
 
+    def work(acc, particles=state):
+        return jnp.sum(particles.mass * jnp.sum(particles.velocity * acc, axis=-1))
+
+    rates = rates_of()
+    without = rates_of(config.replace(lorentz_force=False))
     _, d_mag = magnetic_energy_rate(setup, state, nbr, rates.magnetic_rate)
     lorentz = work(rates.acceleration - without.acceleration)
     # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
     # of a stress, so it does work that no energy term returns: its share of the
     # Lorentz work, from the rates with the correction off.
-    uncorrected = compute_rates(
-        config, params.replace(divb_correction=0.0), state, nbr, state.time, scheme
-    )
-    gas_gravity, dark_gravity = gravity(config, params, state, state.time)
+    uncorrected = rates_of(params=params.replace(divb_correction=0.0))
     gravity_work = 0.0 if gas_gravity is None else work(gas_gravity)
     dark_work = 0.0
     if dark_gravity is not None:
-        dark = state.collisionless
-        dark_work = jnp.sum(dark.mass * jnp.sum(dark.velocity * dark_gravity, axis=-1))
+        dark_work = work(dark_gravity, state.collisionless)
     hydro_acceleration = without.acceleration
     if gas_gravity is not None:
         hydro_acceleration = hydro_acceleration - gas_gravity
-    inviscid = compute_rates(
+    inviscid = rates_of(
         config.replace(lorentz_force=False, viscosity_switch=False),
         params.replace(alpha=0.0, beta=0.0),
-        state,
-        nbr,
-        state.time,
-        scheme,
     )
     out = {
         "t": state.time,
@@ -110,7 +106,7 @@ def energy_budget(setup, state) -> dict[str, float]:
         "dE_kin_collisionless": dark_work,
         "dW": -(gravity_work + dark_work),
         "dE_kin_lorentz": lorentz,
-        "dE_therm": jnp.sum(m * rates.energy_rate),
+        "dE_therm": jnp.sum(state.mass * rates.energy_rate),
         "dE_mag": d_mag,
         "dE_mag_plus_lorentz_work": d_mag + lorentz,
         "divb_correction_work": work(rates.acceleration - uncorrected.acceleration),
