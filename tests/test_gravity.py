@@ -337,6 +337,7 @@ def test_gravity_of_an_active_set_is_the_full_sum_at_its_rows():
     rows = jnp.concatenate([jnp.arange(3, n, 7), jnp.full(13, n)]).astype(jnp.int32)
     valid = rows[rows < n]
     for solver in (DirectGravity(0.05, 2.0, chunk=64), TreeGravity(0.05, 2.0)):
+        solver = jax.jit(solver)  # one compilation, not one per operation
         full_acc, full_phi = solver(x, m)
         acc, phi = solver(x, m, targets=valid)
         np.testing.assert_allclose(acc, full_acc[valid], rtol=1e-12, atol=0)
@@ -346,8 +347,9 @@ def test_gravity_of_an_active_set_is_the_full_sum_at_its_rows():
     )
     config = Config(self_gravity=DirectGravity(0.05, 2.0, chunk=64))
     params = Params().astype("float64")
-    gas, _ = gravity(config, params, state, 0.0, rows)
-    full, _ = gravity(config, params, state, 0.0)
+    at_rows = jax.jit(lambda s, r: gravity(config, params, s, 0.0, r))
+    gas, _ = at_rows(state, rows)
+    full, _ = jax.jit(lambda s: gravity(config, params, s, 0.0))(state)
     inactive = np.setdiff1d(np.arange(n), np.asarray(valid))
     np.testing.assert_allclose(gas[valid], full[valid], rtol=1e-12, atol=0)
     assert np.all(np.asarray(gas)[inactive] == 0.0)
@@ -356,7 +358,7 @@ def test_gravity_of_an_active_set_is_the_full_sum_at_its_rows():
         moved = state.replace(position=position)
         return jnp.sum(gravity(config, params, moved, 0.0, rows)[0] ** 2)
 
-    assert bool(jnp.all(jnp.isfinite(jax.grad(work)(state.position))))
+    assert bool(jnp.all(jnp.isfinite(jax.jit(jax.grad(work))(state.position))))
 
 
 def test_tree_walks_only_the_groups_of_its_targets_and_the_dark_rows_are_kept_apart():
@@ -377,12 +379,13 @@ def test_tree_walks_only_the_groups_of_its_targets_and_the_dark_rows_are_kept_ap
     near = np.argsort(np.linalg.norm(np.asarray(x) - np.asarray(x[17]), axis=1))[:40]
     targets = jnp.asarray(near, jnp.int32)
     solver = TreeGravity(0.05, 2.0)
-    full_acc, full_phi = solver(x, m)
-    acc, phi = solver(x, m, targets=targets)
+    jitted = jax.jit(solver)  # one compilation, not one per operation
+    full_acc, full_phi = jitted(x, m)
+    acc, phi = jitted(x, m, targets=targets)
     np.testing.assert_allclose(acc, full_acc[targets], rtol=1e-12, atol=0)
     np.testing.assert_allclose(phi, full_phi[targets], rtol=1e-12, atol=0)
-    tree = build_tree(x, m, 8, 32)
-    chosen = int(jnp.sum(target_groups(tree, targets, 32)))
+    tree = jax.jit(build_tree, static_argnums=(2, 3))(x, m, 8, 32)
+    chosen = int(jnp.sum(jax.jit(target_groups, static_argnums=2)(tree, targets, 32)))
     groups = int(tree["n_groups"])
     print(f"groups walked: {chosen} of {groups}")
     # gathered into a 16th of the groups' slots
@@ -412,8 +415,8 @@ def test_tree_walks_only_the_groups_of_its_targets_and_the_dark_rows_are_kept_ap
     rows = jnp.asarray(np.r_[near[near < gas_n], [gas_n] * 5], jnp.int32)
     dark_ids = near[near >= gas_n] - gas_n
     dark_rows = jnp.asarray(np.r_[dark_ids, [n - gas_n] * 3], jnp.int32)
-    gas, dark = gravity(config, params, state, 0.0, rows, dark_rows)
-    gas_full, dark_full = gravity(config, params, state, 0.0)
+    gas, dark = jax.jit(lambda s: gravity(config, params, s, 0.0, rows, dark_rows))(state)
+    gas_full, dark_full = jax.jit(lambda s: gravity(config, params, s, 0.0))(state)
     g_ids, d_ids = np.asarray(rows[rows < gas_n]), np.asarray(dark_ids)
     assert len(g_ids) > 0 and len(d_ids) > 0
     np.testing.assert_allclose(gas[g_ids], gas_full[g_ids], rtol=1e-12, atol=0)
@@ -433,18 +436,19 @@ def test_tree_gradients_match_finite_differences():
     rng = np.random.default_rng(0)
     w = jnp.asarray(rng.normal(size=x.shape))
 
+    @jax.jit
     def objective(p, mass):
         acc, phi = tree(p, mass)
         return jnp.sum(acc * w) + jnp.sum(phi * mass)
 
-    grad_x, grad_m = jax.grad(objective, argnums=(0, 1))(x, m)
+    grad_x, grad_m = jax.jit(jax.grad(objective, argnums=(0, 1)))(x, m)
     moved = np.argsort(np.linalg.norm(np.asarray(x), axis=1))[100:110]
     d = np.zeros(x.shape)
     d[moved] = rng.normal(size=(10, 3))
     d = jnp.asarray(d)
     step = 1e-6
     fd = (objective(x + step * d, m) - objective(x - step * d, m)) / (2 * step)
-    _, jvp = jax.jvp(lambda p: objective(p, m), (x,), (d,))
+    _, jvp = jax.jit(lambda d: jax.jvp(lambda p: objective(p, m), (x,), (d,)))(d)
     np.testing.assert_allclose(float(jnp.sum(grad_x * d)), float(fd), rtol=1e-6)
     np.testing.assert_allclose(float(jvp), float(jnp.sum(grad_x * d)), rtol=1e-12)
     dm = jnp.asarray(rng.normal(size=m.shape)) * float(m[0])
@@ -458,10 +462,10 @@ def test_tree_overflow_is_non_finite_and_batches_under_vmap():
     from jaxspmhd.gravity import TreeGravity
 
     x, m = hernquist_cloud(600)
-    acc, _ = TreeGravity(0.05, far_capacity=8, near_capacity=8)(x, m)
+    acc, _ = jax.jit(TreeGravity(0.05, far_capacity=8, near_capacity=8))(x, m)
     assert not np.isfinite(np.asarray(acc)).any()
     tree = TreeGravity(0.05)
-    both = jax.vmap(lambda s: tree(x, m * s)[0])(jnp.array([1.0, 3.0]))
+    both = jax.jit(jax.vmap(lambda s: tree(x, m * s)[0]))(jnp.array([1.0, 3.0]))
     np.testing.assert_allclose(both[1], 3.0 * both[0], rtol=1e-12)
 
 

@@ -230,17 +230,22 @@ def curl_operator_level(config, params, state):
     )
     x = np.asarray(state.position)
     probe = state.replace(magnetic=jnp.asarray(abc_potential(x)))
-    dens = solve_density(
-        config.kernel,
-        probe.mass,
-        probe.smoothing_length,
-        nbr,
-        config.box,
-        probe.position,
-        h_fact=config.h_fact,
-        iterations=2,
-    )
-    field = VectorPotential().field(config, params, probe, dens, nbr)
+
+    @jax.jit  # one compiled program, not one per operation
+    def field(probe, nbr):
+        dens = solve_density(
+            config.kernel,
+            probe.mass,
+            probe.smoothing_length,
+            nbr,
+            config.box,
+            probe.position,
+            h_fact=config.h_fact,
+            iterations=2,
+        )
+        return VectorPotential().field(config, params, probe, dens, nbr)
+
+    field = field(probe, nbr)
     return mean_div_b_error(probe.replace(magnetic_field=field.raw_field), field.divergence)
 
 

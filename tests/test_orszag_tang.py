@@ -2,6 +2,7 @@
 the problem's point symmetry (x, y) -> (1 - x, 1 - y), under which rho and P are even
 and v and B odd."""
 
+import jax
 import numpy as np
 import pytest
 
@@ -21,8 +22,13 @@ def raw_field(run, state):
     from jaxspmhd.integration import density_of
 
     nbr = run.nbrs.build(state)
-    dens = density_of(run.config, state, nbr, iterations=3)
-    return run.scheme_obj.field(run.config, run.params, state, dens, nbr).raw_field
+
+    @jax.jit  # one compiled program, not one per operation
+    def field(state, nbr):
+        dens = density_of(run.config, state, nbr, iterations=3)
+        return run.scheme_obj.field(run.config, run.params, state, dens, nbr).raw_field
+
+    return field(state, nbr)
 
 
 def test_vector_potential_field_converges_to_the_analytic_b():

@@ -204,9 +204,14 @@ def switch_alpha(setup, state, scheme):
     nbr = build_neighbour_list(
         state.position, state.smoothing_length, config.box, config.kernel.support
     )
-    dens = density(config, state, nbr)
-    field = scheme.field(config, setup.params, state, dens, nbr)
-    return np.asarray(field.resistivity_alpha), np.asarray(dens.smoothing_length)
+
+    @jax.jit  # one compiled program, not one per operation
+    def alpha(state, nbr):
+        dens = density(config, state, nbr)
+        field = scheme.field(config, setup.params, state, dens, nbr)
+        return field.resistivity_alpha, dens.smoothing_length
+
+    return tuple(np.asarray(a) for a in alpha(state, nbr))
 
 
 def test_resistivity_switch_marks_jumps_and_scales_with_h():

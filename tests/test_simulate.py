@@ -216,7 +216,8 @@ def test_hydro_gradient_through_rebuilds_equals_finite_differences():
         return result.history["E_kin"][-1], result.flags.rebuilds
 
     point = jnp.asarray([1.0, 1.0])
-    value, rebuilds = jax.jit(energy)(point)
+    energy = jax.jit(energy)
+    value, rebuilds = energy(point)
     assert int(rebuilds) >= 3
     grad = jax.jit(jax.grad(lambda x: energy(x)[0]))(point)
     forward = jax.jit(

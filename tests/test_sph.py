@@ -2,13 +2,38 @@
 error on a disordered lattice, smooth periodic fields with a measured convergence order
 on a lattice."""
 
+from types import SimpleNamespace
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from jaxspmhd import Box, CubicSpline, build_neighbour_list
 from jaxspmhd.problems.base import cubic_lattice
-from jaxspmhd.sph import operators as sph
+from jaxspmhd.sph import operators
+
+# The operators compiled whole (kernel, box and the loop sizes static): called eagerly,
+# each of their operations would be compiled on its own.
+sph = SimpleNamespace(
+    **{
+        name: jax.jit(
+            getattr(operators, name),
+            static_argnums=(0, box),
+            static_argnames=("batch_size", "h_fact", "iterations", "reevaluate")
+            if name == "solve_density"
+            else ("batch_size",),
+        )
+        for name, box in (
+            ("curl", 7),
+            ("divergence", 7),
+            ("gradient", 7),
+            ("laplacian", 6),
+            ("kernel_smooth", 4),
+            ("solve_density", 4),
+        )
+    }
+)
 
 KERNEL = CubicSpline()
 BOX = Box()

@@ -23,6 +23,7 @@ as heat. Run as
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 
 import jax
@@ -44,11 +45,11 @@ def evaluation_list(config, state):
     )
 
 
-def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
-    """(E_mag, dE_mag/dt) of ``state`` along its rates, as floats: E_mag = sum w m |B|^2
-    / (2 rho) (w = ``weights`` (N,), 1 by default) through the density solve and the
-    scheme's field, differentiated by ``jax.jvp`` with the positions moving with v and
-    the evolved field with ``magnetic_rate``."""
+def magnetic_energy_and_rate(setup, state, nbr, magnetic_rate, weights=None):
+    """(E_mag, dE_mag/dt) of ``state`` along its rates, as arrays (traceable): E_mag =
+    sum w m |B|^2 / (2 rho) (w = ``weights`` (N,), 1 by default) through the density
+    solve and the scheme's field, differentiated by ``jax.jvp`` with the positions
+    moving with v and the evolved field with ``magnetic_rate``."""
     config, scheme, params = setup.config, setup.scheme, setup.params
     m = state.mass if weights is None else weights * state.mass
 
@@ -58,16 +59,28 @@ def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
         field = scheme.field(config, params, moved, dens, nbr)
         return magnetic_energy(m, dens.density, field.force_field)
 
-    energy, rate = jax.jvp(
-        e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate)
+    return jax.jvp(e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate))
+
+
+def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
+    """:func:`magnetic_energy_and_rate` as floats, compiled as one program."""
+    energy, rate = jax.jit(functools.partial(magnetic_energy_and_rate, setup))(
+        state, nbr, magnetic_rate, weights
     )
     return float(energy), float(rate)
 
 
 def energy_budget(setup, state) -> dict[str, float]:
-    """The energy rates of ``state`` (a state of ``setup``'s run), as floats."""
+    """The energy rates of ``state`` (a state of ``setup``'s run), as floats; every
+    term is computed in one compiled program (:func:`energy_terms`)."""
+    nbr = evaluation_list(setup.config, state)
+    terms = jax.jit(functools.partial(energy_terms, setup))(state, nbr)
+    return {k: float(v) for k, v in terms.items()}
+
+
+def energy_terms(setup, state, nbr) -> dict[str, jax.Array]:
+    """The terms of :func:`energy_budget` as arrays (traceable), on the list ``nbr``."""
     config, scheme, params = setup.config, setup.scheme, setup.params
-    nbr = evaluation_list(config, state)
     # gravity reads positions and masses only: one evaluation for every variant below
     gas_gravity, dark_gravity = gravity_field = gravity(config, params, state, state.time)
 
@@ -81,7 +94,7 @@ def energy_budget(setup, state) -> dict[str, float]:
 
     rates = rates_of()
     without = rates_of(config.replace(lorentz_force=False))
-    _, d_mag = magnetic_energy_rate(setup, state, nbr, rates.magnetic_rate)
+    _, d_mag = magnetic_energy_and_rate(setup, state, nbr, rates.magnetic_rate)
     lorentz = work(rates.acceleration - without.acceleration)
     # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
     # of a stress, so it does work that no energy term returns: its share of the
@@ -113,7 +126,7 @@ def energy_budget(setup, state) -> dict[str, float]:
     }
     # the gravity's work and dW/dt cancel
     out["dE_tot"] = out["dE_kin_hydro"] + lorentz + out["dE_therm"] + d_mag
-    return {k: float(v) for k, v in out.items()}
+    return out
 
 
 def main(argv=None) -> int:

@@ -28,6 +28,7 @@ import argparse
 import json
 from collections.abc import Callable
 
+import jax
 import jax.numpy as jnp
 
 from jaxspmhd.core.options import parse_assignments
@@ -35,7 +36,7 @@ from jaxspmhd.integration.rates import compute_rates
 from jaxspmhd.problems.galaxy import in_cylinder
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.studies._script import run_script
-from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energy_rate
+from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energy_and_rate
 
 TERMS = {
     "artificial_resistivity": {"resistivity": "off"},
@@ -54,10 +55,16 @@ def field_budget(
     weights = None if region is None else jnp.asarray(region, state.position.dtype)
 
     def rate(variant) -> tuple[float, float]:
-        rates = compute_rates(
-            variant.config, variant.params, state, nbr, state.time, variant.scheme
-        )
-        return magnetic_energy_rate(variant, state, nbr, rates.magnetic_rate, weights)
+        def arrays(state, nbr, weights):
+            rates = compute_rates(
+                variant.config, variant.params, state, nbr, state.time, variant.scheme
+            )
+            return magnetic_energy_and_rate(
+                variant, state, nbr, rates.magnetic_rate, weights
+            )
+
+        energy, rate = jax.jit(arrays)(state, nbr, weights)  # one compiled program
+        return float(energy), float(rate)
 
     energy, full = rate(setup)
     out = {"t": float(state.time), "E_mag": energy, "d_ln_E_mag": full / energy}
