@@ -45,6 +45,12 @@ SHARED_DEFAULTS = {
     "kernel": "cubic",
     "h_fact": 1.2,
     "scheme": "vector-potential",
+    # The vector potential without the gauge cleaning of Eq. 6, as in the disk and the
+    # galaxy: A = (0, -0.75 z, A_z(x)) in a flow with v_z = 0 keeps div A = 0, so the
+    # cleaning acts only on the SPH estimate of div A. With it, the contact's lattice
+    # plane leaves the plane at n = 384 (|v_z| 0.89 at t = 0.1) and every L1 is higher;
+    # at n = 48 and 192 the two agree to four digits (docs/validation.md).
+    "gauge_cleaning": False,
 }
 FIELDS = ("rho", "vx", "vy", "By", "p")
 
