@@ -15,22 +15,19 @@ from jaxspmhd.sph import operators
 
 # The operators compiled whole (kernel, box and the loop sizes static): called eagerly,
 # each of their operations would be compiled on its own.
+LOOP = ("batch_size",)
 sph = SimpleNamespace(
     **{
         name: jax.jit(
-            getattr(operators, name),
-            static_argnums=(0, box),
-            static_argnames=("batch_size", "h_fact", "iterations", "reevaluate")
-            if name == "solve_density"
-            else ("batch_size",),
+            getattr(operators, name), static_argnums=(0, box), static_argnames=names
         )
-        for name, box in (
-            ("curl", 7),
-            ("divergence", 7),
-            ("gradient", 7),
-            ("laplacian", 6),
-            ("kernel_smooth", 4),
-            ("solve_density", 4),
+        for name, box, names in (
+            ("curl", 7, LOOP),
+            ("divergence", 7, LOOP),
+            ("gradient", 7, LOOP),
+            ("laplacian", 6, LOOP),
+            ("kernel_smooth", 4, LOOP),
+            ("solve_density", 4, (*LOOP, "h_fact", "iterations", "reevaluate")),
         )
     }
 )

@@ -62,14 +62,6 @@ def magnetic_energy_and_rate(setup, state, nbr, magnetic_rate, weights=None):
     return jax.jvp(e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate))
 
 
-def magnetic_energy_rate(setup, state, nbr, magnetic_rate, weights=None):
-    """:func:`magnetic_energy_and_rate` as floats, compiled as one program."""
-    energy, rate = jax.jit(functools.partial(magnetic_energy_and_rate, setup))(
-        state, nbr, magnetic_rate, weights
-    )
-    return float(energy), float(rate)
-
-
 def energy_budget(setup, state) -> dict[str, float]:
     """The energy rates of ``state`` (a state of ``setup``'s run), as floats; every
     term is computed in one compiled program (:func:`energy_terms`)."""

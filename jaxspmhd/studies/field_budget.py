@@ -4,7 +4,7 @@ equation.
 
 The rate of E_mag = sum over the region of m |B|^2 / (2 rho) along the scheme's own
 rates is taken by forward mode
-(:func:`~jaxspmhd.studies.energy_budget.magnetic_energy_rate`: positions moving with v,
+(:func:`~jaxspmhd.studies.energy_budget.magnetic_energy_and_rate`: positions moving with v,
 the evolved field, B for direct induction and A for the vector potential, with its
 rate). A term's share is the full rate less the rate of the same
 state with that term switched off:
