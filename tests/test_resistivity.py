@@ -16,6 +16,7 @@ from jaxspmhd import (
     build_neighbour_list,
     build_setup,
 )
+from jaxspmhd.core.eos import sound_speed
 from jaxspmhd.integration import compute_rates, density_of, timestep
 from jaxspmhd.problems.base import Setup, make_state
 from jaxspmhd.run.diagnostics import global_diagnostics
@@ -291,3 +292,46 @@ def test_hyperbolic_cleaning_conserves_magnetic_plus_cleaning_energy():
     assert clean_a > 1e-4 * 0.5
     assert abs(change_b) < 0.01 * clean_b
     assert abs(change_a) > 8.0 * abs(change_b)
+
+
+def gauge_exchange_residual(gauge_gradient, seed=11):
+    """sum (m/rho) A . (dA/dt) + sum (m/rho) phi (dphi/dt) / c_h^2 for the gauge part of
+    Eq. 5-6 alone (particles at rest, no damping), relative to the sum of its two terms'
+    magnitudes; the first term from a state with phi only, the second with A only (each
+    rate is linear in the other field)."""
+    cloud = random_magnetised_cloud(seed=seed)
+    rng = np.random.default_rng(seed)
+    n = cloud.mass.shape[0]
+    at_rest = cloud.replace(velocity=jnp.zeros((n, 3)))
+    phi = jnp.asarray(rng.normal(size=n))
+    config = Config(box=Box(), lorentz_force=False)
+    params = Params(cleaning_damping=0.0).astype("float64")
+    scheme = VectorPotential(gauge_cleaning=True, gauge_gradient=gauge_gradient)
+    a_only = rates(scheme, at_rest, params, config)
+    phi_only = rates(
+        scheme, at_rest.replace(magnetic=jnp.zeros((n, 3)), cleaning=phi), params, config
+    )
+    rho = np.asarray(a_only.density)
+    c_h = params.cleaning_speed * np.asarray(
+        sound_speed(config, params, a_only.density, at_rest.internal_energy)
+    )
+    volume = np.asarray(cloud.mass) / rho
+    a = np.asarray(cloud.magnetic)
+    field_term = volume * np.sum(a * np.asarray(phi_only.magnetic_rate), axis=1)
+    gauge_term = volume * np.asarray(phi) * np.asarray(a_only.cleaning_rate) / c_h**2
+    scale = np.sum(np.abs(field_term)) + np.sum(np.abs(gauge_term))
+    return float(np.sum(field_term) + np.sum(gauge_term)) / scale
+
+
+def test_vector_potential_gauge_wave_keeps_its_energy():
+    """dA/dt = -grad phi in the symmetric SPH form and dphi/dt = -c_h^2 div A with the
+    difference div A of Eq. 7 are adjoint, so the gauge wave keeps
+    sum (m/rho) (A^2/2 + phi^2/(2 c_h^2)) exactly in the semi-discrete system (Tricco &
+    Price 2012's argument for div B cleaning); with the paper's difference gradient of
+    phi (``gauge_gradient="difference"``) the sum changes, by 3.0e-2 of its terms'
+    magnitudes on this cloud."""
+    residual = gauge_exchange_residual("symmetric")
+    paper = gauge_exchange_residual("difference")
+    print(f"gauge energy rate: {residual:.2e} (symmetric), {paper:.2e} (difference)")
+    assert abs(residual) < 1e-12
+    assert abs(paper) > 1e-2

@@ -29,6 +29,8 @@ from jaxspmhd.schemes.base import (
 )
 from jaxspmhd.sph.operators import pair_sum
 
+GAUGE_GRADIENTS = ("symmetric", "difference")
+
 
 class VectorPotentialParticle(NamedTuple):
     """The vector potential's per-particle fields in the force loop."""
@@ -44,8 +46,12 @@ class VectorPotential:
     """A = A_periodic + G x (G a constant matrix, ``linear_gradient``, so uniform fields
     live in periodic boxes: pair differences add G dx_ab with the minimum image).
 
-    dA_a/dt = -(1/(Omega_a rho_a)) sum_b m_b [v_a . A_ab - phi_ab] grad_a W (paper Eq. 5)
-      or, with ``galilean``, [-A_a . v_ab - phi_ab] (gauge phi' = phi - v . A, SWIFT 2024);
+    dA_a/dt = -(1/(Omega_a rho_a)) sum_b m_b (v_a . A_ab) grad_a W - grad phi (paper
+      Eq. 5) or, with ``galilean``, -A_a . v_ab in the sum (gauge phi' = phi - v . A,
+      SWIFT 2024); grad phi in the symmetric form rho_a sum_b m_b (phi_a / (Omega_a
+      rho_a^2) grad_a W(h_a) + phi_b / (Omega_b rho_b^2) grad_a W(h_b)), the adjoint of
+      the difference div A of Eq. 7 (the paper differences phi too, which does not
+      keep the gauge wave's energy and grows without bound in Orszag-Tang at 128^2);
       with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
       the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
       plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), which heats
@@ -72,6 +78,7 @@ class VectorPotential:
     resistivity_speed: str = "shear"
     diffusion: bool = True
     gauge_cleaning: bool = True
+    gauge_gradient: str = "symmetric"
     magnetic = True
     OPTIONS: ClassVar[dict[str, Option]] = {
         "galilean": Option(
@@ -79,6 +86,13 @@ class VectorPotential:
         ),
         "gauge_cleaning": Option(
             bool, True, "evolve the gauge scalar phi with Eq. 6 (off: phi stays 0)"
+        ),
+        "gauge_gradient": Option(
+            str,
+            "symmetric",
+            "SPH form of grad phi in Eq. 5: symmetric (the adjoint of Eq. 7's div A) "
+            "or difference (the paper's)",
+            choices=GAUGE_GRADIENTS,
         ),
         "smooth_field": Option(bool, True, "smooth B with Eq. 10 before the force"),
         "diffusion": Option(
@@ -100,6 +114,11 @@ class VectorPotential:
             ),
         )
         check_resistivity_speed(self)
+        if self.gauge_gradient not in GAUGE_GRADIENTS:
+            raise InputError(
+                f"vector-potential: gauge_gradient must be one of {GAUGE_GRADIENTS}, got "
+                f"{self.gauge_gradient!r}"
+            )
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
@@ -121,6 +140,7 @@ class VectorPotential:
             resistivity_speed=str(values["resistivity_speed"]),
             diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
             gauge_cleaning=bool(values["gauge_cleaning"]),
+            gauge_gradient=str(values["gauge_gradient"]),
         )
 
     def _gradient(self, dtype):
@@ -204,12 +224,23 @@ class VectorPotential:
         a_ab = self._difference(
             own.vector_potential, other.vector_potential, pair.dx, gradient
         )
-        phi_ab = own.gauge_scalar - other.gauge_scalar
         if self.galilean:
             advect = -jnp.sum(own.total_vector_potential[:, None] * geom.v_ab, axis=0)
         else:
             advect = jnp.sum(a.velocity[:, None] * a_ab, axis=0)
-        rate = b.mass * (advect - phi_ab) * grad
+        rate = b.mass * advect * grad
+        if self.gauge_cleaning and self.gauge_gradient == "difference":
+            rate = rate - b.mass * (own.gauge_scalar - other.gauge_scalar) * grad
+        elif self.gauge_cleaning:
+            # -grad phi in the symmetric form rho_a sum_b m_b (phi_a / (Omega_a rho_a^2)
+            # grad_a W(h_a) + phi_b / (Omega_b rho_b^2) grad_a W(h_b)), times the
+            # Omega_a rho_a that the rates divide by: the conjugate of the difference
+            # div A of Eq. 7, so the cleaning keeps sum (m/rho) (A^2/2 + phi^2/(2 c_h^2))
+            # (Tricco & Price 2012). The paper's difference form for both lets phi
+            # grow without bound at 128^2 in Orszag-Tang (docs/validation.md).
+            ratio = b.inverse_omega_density2 / a.inverse_omega_density2
+            phi_sum = own.gauge_scalar * geom.dw_a + other.gauge_scalar * ratio * geom.dw_b
+            rate = rate + b.mass * phi_sum * geom.r_hat
         if config.fixed_particles:
             # Particles at rest: the Eulerian rate adds -(v_a . grad) A_a, and the paper
             # form becomes v_a x (curl A)_a (v x (g x A_ab) = g (v . A_ab) - A_ab (v . g)).
