@@ -72,13 +72,17 @@ def check_flags(scheme, names: tuple[str, ...]) -> None:
             raise InputError(f"{scheme.name}: {name} must be True or False, got {value!r}")
 
 
+def check_choice(scheme, name: str, choices: tuple[str, ...]) -> None:
+    """Raise :class:`InputError` unless the field ``name`` of ``scheme`` is one of
+    ``choices``."""
+    value = getattr(scheme, name)
+    if value not in choices:
+        raise InputError(f"{scheme.name}: {name} must be one of {choices}, got {value!r}")
+
+
 def check_resistivity_speed(scheme) -> None:
     """Raise :class:`InputError` unless ``scheme.resistivity_speed`` is a known one."""
-    if scheme.resistivity_speed not in RESISTIVITY_SPEEDS:
-        raise InputError(
-            f"{scheme.name}: resistivity_speed must be one of {RESISTIVITY_SPEEDS}, got "
-            f"{scheme.resistivity_speed!r}"
-        )
+    check_choice(scheme, "resistivity_speed", RESISTIVITY_SPEEDS)
 
 
 class MagneticField(NamedTuple):

@@ -19,6 +19,7 @@ from jaxspmhd.schemes.base import (
     MagneticField,
     _has_linear_part,
     add_dissipation,
+    check_choice,
     check_flags,
     check_resistivity_speed,
     diffusion_pair,
@@ -50,8 +51,9 @@ class VectorPotential:
       Eq. 5) or, with ``galilean``, -A_a . v_ab in the sum (gauge phi' = phi - v . A,
       SWIFT 2024); grad phi in the symmetric form rho_a sum_b m_b (phi_a / (Omega_a
       rho_a^2) grad_a W(h_a) + phi_b / (Omega_b rho_b^2) grad_a W(h_b)), the adjoint of
-      the difference div A of Eq. 7 (the paper differences phi too, which does not
-      keep the gauge wave's energy and grows without bound in Orszag-Tang at 128^2);
+      the difference div A of Eq. 7, so the gauge wave keeps sum (m/rho) (A^2/2 +
+      phi^2/(2 c_h^2)) (Tricco & Price 2012); ``gauge_gradient="difference"``, the
+      paper's, does not and grows without bound in Orszag-Tang at 128^2;
       with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
       the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
       plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), which heats
@@ -114,11 +116,7 @@ class VectorPotential:
             ),
         )
         check_resistivity_speed(self)
-        if self.gauge_gradient not in GAUGE_GRADIENTS:
-            raise InputError(
-                f"vector-potential: gauge_gradient must be one of {GAUGE_GRADIENTS}, got "
-                f"{self.gauge_gradient!r}"
-            )
+        check_choice(self, "gauge_gradient", GAUGE_GRADIENTS)
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
@@ -229,18 +227,14 @@ class VectorPotential:
         else:
             advect = jnp.sum(a.velocity[:, None] * a_ab, axis=0)
         rate = b.mass * advect * grad
-        if self.gauge_cleaning and self.gauge_gradient == "difference":
-            rate = rate - b.mass * (own.gauge_scalar - other.gauge_scalar) * grad
-        elif self.gauge_cleaning:
-            # -grad phi in the symmetric form rho_a sum_b m_b (phi_a / (Omega_a rho_a^2)
-            # grad_a W(h_a) + phi_b / (Omega_b rho_b^2) grad_a W(h_b)), times the
-            # Omega_a rho_a that the rates divide by: the conjugate of the difference
-            # div A of Eq. 7, so the cleaning keeps sum (m/rho) (A^2/2 + phi^2/(2 c_h^2))
-            # (Tricco & Price 2012). The paper's difference form for both lets phi
-            # grow without bound at 128^2 in Orszag-Tang (docs/validation.md).
+        if self.gauge_cleaning and self.gauge_gradient == "symmetric":
+            # The class docstring's symmetric grad phi, times the Omega_a rho_a that
+            # induction_rates divides the sum by.
             ratio = b.inverse_omega_density2 / a.inverse_omega_density2
             phi_sum = own.gauge_scalar * geom.dw_a + other.gauge_scalar * ratio * geom.dw_b
             rate = rate + b.mass * phi_sum * geom.r_hat
+        elif self.gauge_cleaning:
+            rate = rate - b.mass * (own.gauge_scalar - other.gauge_scalar) * grad
         if config.fixed_particles:
             # Particles at rest: the Eulerian rate adds -(v_a . grad) A_a, and the paper
             # form becomes v_a x (curl A)_a (v x (g x A_ab) = g (v . A_ab) - A_ab (v . g)).
