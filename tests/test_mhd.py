@@ -23,7 +23,7 @@ B0 = np.array([0.3, -0.4, 0.5])
 V0 = np.array([0.7, 0.2, -0.4])
 
 
-def uniform_field_setup(scheme_name):
+def uniform_field_setup(scheme_name, linear_part="sph"):
     """A lattice in uniform motion with a uniform field: A = (B0 x r) / 2 = G r."""
     base = build_setup("sound-wave", n=8, amplitude=0.0, dtype="float64", alpha=1.0)
     eps = np.zeros((3, 3, 3))
@@ -32,7 +32,9 @@ def uniform_field_setup(scheme_name):
     gradient = 0.5 * np.einsum("ijk,j->ik", eps, B0)
     state = base.state.replace(velocity=jnp.broadcast_to(jnp.asarray(V0), (512, 3)))
     if scheme_name == "vector-potential":
-        scheme = VectorPotential(linear_gradient=tuple(map(tuple, gradient)))
+        scheme = VectorPotential(
+            linear_gradient=tuple(map(tuple, gradient)), linear_part=linear_part
+        )
         state = state.replace(magnetic=jnp.zeros((512, 3)))
     else:
         scheme = DirectInduction()
@@ -42,9 +44,16 @@ def uniform_field_setup(scheme_name):
     ), gradient
 
 
-@pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
-def test_uniform_field_in_uniform_motion_stays_uniform(scheme):
-    setup, gradient = uniform_field_setup(scheme)
+@pytest.mark.parametrize(
+    "scheme, linear_part",
+    [
+        ("vector-potential", "sph"),
+        ("vector-potential", "exact"),
+        ("direct-induction", "sph"),
+    ],
+)
+def test_uniform_field_in_uniform_motion_stays_uniform(scheme, linear_part):
+    setup, gradient = uniform_field_setup(scheme, linear_part)
     # curl (G x) = B0 for the chosen G (the analytic check of the set-up itself).
     curl = np.array(
         [
@@ -67,6 +76,27 @@ def test_uniform_field_in_uniform_motion_stays_uniform(scheme):
             np.asarray(state.velocity), np.broadcast_to(V0, (512, 3)), atol=1e-12
         )
     assert float(end.time) > 0
+
+
+@pytest.mark.parametrize("linear_part", ["sph", "exact"])
+def test_uniform_field_on_a_jittered_lattice(linear_part):
+    # A = G x on particles moved off the lattice: the SPH curl of G x is B0 only up
+    # to the particle disorder, its exact curl (linear_part="exact") to round-off.
+    setup, gradient = uniform_field_setup("vector-potential", linear_part)
+    rng = np.random.default_rng(3)
+    dx = 1.0 / 8
+    moved = setup.state.position + jnp.asarray(0.15 * dx * rng.standard_normal((512, 3)))
+    state = setup.state.replace(position=moved, velocity=jnp.zeros((512, 3)))
+    scheme = dataclasses.replace(setup.scheme, smooth=False)
+    run = Run(dataclasses.replace(setup, state=state, scheme=scheme), None, progress=False)
+    settled = run.steps(0)
+    error = np.abs(np.asarray(settled.magnetic_field) - B0).max()
+    div = np.abs(np.asarray(settled.magnetic_divergence)).max()
+    if linear_part == "exact":
+        assert error < 1e-12 and div < 1e-12, (error, div)
+    else:
+        # Measured: max |B - B0| 0.062 and max |div B| 0.40 for this jitter.
+        assert error > 0.03 and div > 0.2, (error, div)
 
 
 def test_curl_of_analytic_vector_potential_with_linear_part():

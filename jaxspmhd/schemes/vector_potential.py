@@ -31,6 +31,7 @@ from jaxspmhd.schemes.base import (
 from jaxspmhd.sph.operators import pair_sum
 
 GAUGE_GRADIENTS = ("symmetric", "difference")
+LINEAR_PARTS = ("exact", "sph")
 
 
 class VectorPotentialParticle(NamedTuple):
@@ -81,6 +82,7 @@ class VectorPotential:
     diffusion: bool = True
     gauge_cleaning: bool = True
     gauge_gradient: str = "symmetric"
+    linear_part: str = "sph"
     magnetic = True
     OPTIONS: ClassVar[dict[str, Option]] = {
         "galilean": Option(
@@ -95,6 +97,13 @@ class VectorPotential:
             "SPH form of grad phi in Eq. 5: symmetric (the adjoint of Eq. 7's div A) "
             "or difference (the paper's)",
             choices=GAUGE_GRADIENTS,
+        ),
+        "linear_part": Option(
+            str,
+            "sph",
+            "derivatives of the linear part G x of A: exact (B = curl(G x) + SPH curl "
+            "of A - G x) or sph (SPH derivatives of all of A)",
+            choices=LINEAR_PARTS,
         ),
         "smooth_field": Option(bool, True, "smooth B with Eq. 10 before the force"),
         "diffusion": Option(
@@ -117,6 +126,7 @@ class VectorPotential:
         )
         check_resistivity_speed(self)
         check_choice(self, "gauge_gradient", GAUGE_GRADIENTS)
+        check_choice(self, "linear_part", LINEAR_PARTS)
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
@@ -139,6 +149,7 @@ class VectorPotential:
             diffusion=switch_value(values["diffusion"], bool(np.any(np.asarray(eta) != 0))),
             gauge_cleaning=bool(values["gauge_cleaning"]),
             gauge_gradient=str(values["gauge_gradient"]),
+            linear_part=str(values["linear_part"]),
         )
 
     def _gradient(self, dtype):
@@ -150,11 +161,26 @@ class VectorPotential:
         total = np.asarray(vector_potential(x))
         return total - x @ np.asarray(self.linear_gradient).T, np.zeros(len(x))
 
+    @property
+    def _sph_linear_part(self) -> bool:
+        """Whether pair differences carry G dx_ab (``linear_part="sph"`` and G != 0)."""
+        return self.linear_part == "sph" and _has_linear_part(self.linear_gradient)
+
+    @property
+    def _exact_linear_part(self) -> bool:
+        return self.linear_part == "exact" and _has_linear_part(self.linear_gradient)
+
+    def uniform_field(self) -> np.ndarray:
+        """B0 = curl (G x), the uniform field of the linear part:
+        (B0)_i = eps_ijk G_kj."""
+        g = np.asarray(self.linear_gradient, dtype=np.float64)
+        return np.array([g[2, 1] - g[1, 2], g[0, 2] - g[2, 0], g[1, 0] - g[0, 1]])
+
     def _difference(self, a_a, a_b, dx, gradient):
         """A_a - A_b (3, K) from the periodic parts ``a_a`` (3,) and ``a_b`` (3, K),
-        including the linear part G dx_ab (skipped when G = 0)."""
+        including the linear part G dx_ab when its derivatives are the SPH ones."""
         a_ab = a_a[:, None] - a_b
-        if _has_linear_part(self.linear_gradient):
+        if self._sph_linear_part:
             a_ab = a_ab + gradient @ dx
         return a_ab
 
@@ -178,6 +204,8 @@ class VectorPotential:
             )
             / (dens.omega * dens.density)[:, None]
         )
+        if self._exact_linear_part:
+            raw = raw + jnp.asarray(self.uniform_field(), dtype=raw.dtype)
         active = None
         if raw_field is not None:
             active = nbr.active()[:, None]
@@ -265,6 +293,15 @@ class VectorPotential:
         # stays).
         if not config.fixed_particles:
             da = da - state.velocity @ gradient.T
+        if self._exact_linear_part:
+            # The linear part's exact derivatives, in place of the pair sums of G dx_ab:
+            # v_j d_i (G x)_j = (G^T v)_i in Eq. 5 (the Galilean form has no derivative
+            # of A), -(v . grad)(G x) = -G v at rest, and div (G x) = tr G.
+            if not self.galilean:
+                da = da + state.velocity @ gradient
+            if config.fixed_particles:
+                da = da - state.velocity @ gradient.T
+            div_a = div_a + jnp.trace(gradient)
         c_h = params.cleaning_speed * fast
         dphi = (
             -(c_h**2) * div_a
