@@ -51,6 +51,13 @@ SHARED_DEFAULTS = {
     # plane leaves the plane at n = 384 (|v_z| 0.89 at t = 0.1) and every L1 is higher;
     # at n = 48 and 192 the two agree to four digits (docs/validation.md).
     "gauge_cleaning": False,
+    # Explicit diffusion eta lap A (paper Eq. 11-12), the paper's cure for Orszag-Tang's
+    # late instabilities, in both schemes (the same equations): without it the vector
+    # potential's contact goes unstable out of the plane at n = 768 (|v_z| 5.8 at
+    # t = 0.075), with or without the gauge cleaning; with it the run keeps |v_z| < 0.09
+    # there, and at n = 192 no L1 is more than 1% (vector potential) or 2% (direct
+    # induction) above the ideal run's (docs/validation.md).
+    "eta": 1e-4,
 }
 FIELDS = ("rho", "vx", "vy", "By", "p")
 
