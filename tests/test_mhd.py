@@ -382,6 +382,27 @@ def test_brio_wu_l1_falls_with_n_against_grid_reference(scheme):
         assert errs[192]["rho"] <= 0.015, errs[192]
 
 
+@pytest.mark.slow
+def test_brio_wu_vector_potential_stays_planar_at_n768():
+    """The default eta = 1e-4 keeps the vector potential's contact in the plane at
+    n = 768: measured max |v_z| 0.071 and total energy +0.351% at t = 0.1 (one output;
+    0.086 and +0.372% with four), where the ideal run (eta = 0) reaches |v_z| 5.8 and
+    +7.6% by t = 0.08 (docs/validation.md; 502 s on 2 cores)."""
+    from jaxspmhd.run.diagnostics import global_diagnostics
+
+    setup = build_setup("brio-wu", n=768, n_outputs=1)
+    run = Run(setup, None, progress=False)
+    start = run.steps(0)
+    end = run.execute().state
+    vz = float(np.abs(np.asarray(end.velocity)[:, 2]).max())
+    e0 = global_diagnostics(start, setup.scheme)["E_tot"]
+    e1 = global_diagnostics(end, setup.scheme)["E_tot"]
+    print(f"n = 768: max |v_z| {vz:.3f}, total energy {100 * (e1 / e0 - 1):+.3f}%")
+    assert float(end.time) == pytest.approx(0.1)
+    assert vz < 0.15, vz
+    assert abs(e1 / e0 - 1) < 0.005, (e0, e1)
+
+
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
 def test_total_energy_with_lorentz_force(scheme):
     from jaxspmhd.run.diagnostics import global_diagnostics

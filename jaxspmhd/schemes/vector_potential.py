@@ -46,7 +46,9 @@ class VectorPotentialParticle(NamedTuple):
 @dataclass(frozen=True)
 class VectorPotential:
     """A = A_periodic + G x (G a constant matrix, ``linear_gradient``, so uniform fields
-    live in periodic boxes: pair differences add G dx_ab with the minimum image).
+    live in periodic boxes: pair differences add G dx_ab with the minimum image, the
+    paper's SPH derivatives of all of A; ``linear_part="exact"`` instead differentiates
+    G x exactly, B = curl (G x) + the SPH curl of A_periodic).
 
     dA_a/dt = -(1/(Omega_a rho_a)) sum_b m_b (v_a . A_ab) grad_a W - grad phi (paper
       Eq. 5) or, with ``galilean``, -A_a . v_ab in the sum (gauge phi' = phi - v . A,
