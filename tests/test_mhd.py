@@ -82,7 +82,7 @@ def test_uniform_field_in_uniform_motion_stays_uniform(scheme, linear_part):
 def test_uniform_field_on_a_jittered_lattice(linear_part):
     # A = G x on particles moved off the lattice: the SPH curl of G x is B0 only up
     # to the particle disorder, its exact curl (linear_part="exact") to round-off.
-    setup, gradient = uniform_field_setup("vector-potential", linear_part)
+    setup, _ = uniform_field_setup("vector-potential", linear_part)
     rng = np.random.default_rng(3)
     dx = 1.0 / 8
     moved = setup.state.position + jnp.asarray(0.15 * dx * rng.standard_normal((512, 3)))

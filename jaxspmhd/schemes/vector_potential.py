@@ -291,18 +291,17 @@ class VectorPotential:
             -rate / norm[:, None], params, dens, lap, resistive
         )
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
-        # G v dt on its own, so dA_periodic/dt = dA/dt - G v (particles at rest: G x
-        # stays).
-        if not config.fixed_particles:
+        # G v dt on its own, so dA_periodic/dt = dA/dt - G v. At rest G x stays, and
+        # the same -G v is the exact -(v . grad)(G x) of the Eulerian rate when the
+        # linear part is not in the pair sums.
+        if not config.fixed_particles or self._exact_linear_part:
             da = da - state.velocity @ gradient.T
         if self._exact_linear_part:
-            # The linear part's exact derivatives, in place of the pair sums of G dx_ab:
-            # v_j d_i (G x)_j = (G^T v)_i in Eq. 5 (the Galilean form has no derivative
-            # of A), -(v . grad)(G x) = -G v at rest, and div (G x) = tr G.
+            # The linear part's other exact derivatives, in place of the pair sums of
+            # G dx_ab: v_j d_i (G x)_j = (G^T v)_i in Eq. 5 (the Galilean form has no
+            # derivative of A) and div (G x) = tr G.
             if not self.galilean:
                 da = da + state.velocity @ gradient
-            if config.fixed_particles:
-                da = da - state.velocity @ gradient.T
             div_a = div_a + jnp.trace(gradient)
         c_h = params.cleaning_speed * fast
         dphi = (
