@@ -13,6 +13,7 @@ nav:
   - Python API: api.md
   - Notebooks:
       - Quick start: notebooks/quickstart.ipynb
+      - Roberts-flow dynamo: notebooks/roberts_flow.ipynb
       - Roberts-flow sensitivity: notebooks/roberts_sensitivity.ipynb
       - Rotating disk: notebooks/rotating_disk.ipynb
       - Brio-Wu shock tube: notebooks/brio_wu.ipynb
