@@ -9,6 +9,7 @@ jax.config.update("jax_enable_x64", True)
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -51,3 +52,18 @@ def hernquist_halo_in_child(n, mass, scale, g, seed=0, r_max=None):
         subprocess.run([sys.executable, "-c", code, out], check=True)
         data = np.load(out)
         return data["x"], data["v"], data["m"]
+
+
+NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+# One notebook per test of the paper (docs/index.md), run from test_notebooks_paper.py;
+# the rest, which show the Python API, from test_notebooks.py: two files, so that the
+# two halves can run in different test processes.
+PAPER_TESTS = ("brio_wu", "galaxy", "orszag_tang", "roberts_flow", "rotating_disk")
+
+
+def execute_notebook(path):
+    """Run a notebook top to bottom in a fresh kernel (its cells assert its checks)."""
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    notebook = nbformat.read(path, as_version=4)
+    nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3").execute()

@@ -1,15 +1,16 @@
-"""Notebooks execute top to bottom (outputs are stripped in git)."""
-
-from pathlib import Path
+"""Notebooks execute top to bottom (outputs are stripped in git): here those that show
+the Python API; the paper's tests' notebooks are in test_notebooks_paper.py."""
 
 import pytest
+from conftest import NOTEBOOKS, PAPER_TESTS, execute_notebook
 
-NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+API = [p for p in NOTEBOOKS if p.stem not in PAPER_TESTS]
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_every_paper_test_has_its_notebook():
+    assert sorted(p.stem for p in NOTEBOOKS if p.stem in PAPER_TESTS) == list(PAPER_TESTS)
+
+
+@pytest.mark.parametrize("path", API, ids=[p.name for p in API])
 def test_notebook_runs(path):
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
-    notebook = nbformat.read(path, as_version=4)
-    nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3").execute()
+    execute_notebook(path)

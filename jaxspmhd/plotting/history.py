@@ -147,7 +147,8 @@ def _scheme_line(scheme: str) -> str:
 
 def roberts_flow_figure(runs: list[RunHistory]):
     """Paper Fig. 3: the magnetic energy against time, each run normalised to its first
-    output, with the reference for each distinct (seed, flow) among the runs."""
+    output, with the reference for each distinct (seed, flow) among the runs (dotted for
+    the planar flow)."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     drawn = set()
     for i, run in enumerate(runs):
