@@ -165,13 +165,8 @@ def roberts_flow_figure(runs: list[RunHistory]):
             t = np.asarray(d["t"], dtype=np.float64)
             t = np.linspace(t[0], t[-1], 41)
             energy, ref_label = _reference_curve(run, t)
-            ref_style = {
-                "color": "0.5",
-                "lw": 3,
-                "alpha": 0.5,
-                "ls": ":" if planar else "-",
-            }
-            ax.semilogy(t, energy, label=ref_label, **ref_style)
+            ls = ":" if planar else "-"
+            ax.semilogy(t, energy, color="0.5", lw=3, alpha=0.5, ls=ls, label=ref_label)
             drawn.add(key)
     ax.axhline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("t")
