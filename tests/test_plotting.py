@@ -112,7 +112,7 @@ def test_orszag_tang_figures_against_the_grid_reference(tmp_path):
     figure = orszag_tang.energy_figure([RunHistory(out)], cells=16)
     lines = [len(ax.lines) for ax in figure.axes if ax.lines]
     assert lines == [2, 2, 2]  # the grid and the run in each panel
-    cache = out / "reference_mhd2d_16.npz"
+    cache = out / "reference_mhd2d_16_mc.npz"
     stamp = cache.stat().st_mtime_ns
     again = orszag_tang.grid_reference(np.linspace(0, 0.02, 21)[1:], out, 16)
     assert cache.stat().st_mtime_ns == stamp and len(again) == 20

@@ -1,6 +1,7 @@
-"""The 2D finite-volume reference against the 1D one: a Brio-Wu tube along x and along
-y of the 2D grid equals the 1D solver's at the same spacing, and the Orszag-Tang vortex
-conserves energy."""
+"""The 2D finite-volume reference against the 1D one and an exact solution: a Brio-Wu
+tube along x and along y of the 2D grid equals the 1D solver's at the same spacing, a
+circularly polarised Alfven wave (an exact nonlinear solution) comes back after one
+period at second order, and the Orszag-Tang vortex conserves energy."""
 
 import numpy as np
 import pytest
@@ -30,7 +31,9 @@ def tube(axis):
 @pytest.mark.parametrize("axis", [1, 0], ids=["x", "y"])
 def test_brio_wu_along_each_axis_equals_the_1d_solver(axis):
     w, s, rows = tube(axis)
-    grid = mhd2d.solve(w, mhd1d.BRIO_WU_GAMMA, T_END, dx=1.0 / N, cfl=0.4)[-1]
+    grid = mhd2d.solve(
+        w, mhd1d.BRIO_WU_GAMMA, T_END, dx=1.0 / N, cfl=0.4, limiter="minmod"
+    )[-1]
     line = grid.w[:, 0, :] if axis == 1 else grid.w[:, :, 0]
     x1, w1 = mhd1d.solve_shock_tube(
         mhd1d.BRIO_WU_LEFT,
@@ -52,6 +55,45 @@ def test_brio_wu_along_each_axis_equals_the_1d_solver(axis):
         # timestep (the 2D bound on the signal speed is larger), at the truncation
         # level: measured at most 3e-4 of the scale.
         assert error < 1e-3 * scale
+
+
+def alfven_wave(n, amplitude=0.1):
+    """A circularly polarised Alfven wave along x on n x 4 cells (rho = 1, p = 0.1,
+    B_x = 1): v_perp = amplitude (sin, cos)(2 pi x) and B_perp = -v_perp, which travels
+    in +x at v_A = 1 unchanged (|B_perp| is uniform, so the total pressure is), one
+    wavelength per period."""
+    x = (np.arange(n) + 0.5) / n
+    w = np.zeros((8, 4, n))
+    w[mhd2d.RHO], w[mhd2d.P], w[mhd2d.BX] = 1.0, 0.1, 1.0
+    w[mhd2d.VY] = amplitude * np.sin(2 * np.pi * x)
+    w[mhd2d.VZ] = amplitude * np.cos(2 * np.pi * x)
+    w[mhd2d.BY], w[mhd2d.BZ] = -w[mhd2d.VY], -w[mhd2d.VZ]
+    return w
+
+
+def alfven_error(n, limiter):
+    """Mean |B_y - B_y(t = 0)| after one period (t = 1)."""
+    w0 = alfven_wave(n)
+    grid = mhd2d.solve(w0, 5.0 / 3.0, 1.0, dx=1.0 / n, limiter=limiter)[-1]
+    return float(np.mean(np.abs(grid.w[mhd2d.BY] - w0[mhd2d.BY])))
+
+
+def test_alfven_wave_returns_after_one_period_at_second_order():
+    errors = {lim: [alfven_error(n, lim) for n in (32, 64)] for lim in ("minmod", "mc")}
+    for lim, (coarse, fine) in errors.items():
+        order = np.log2(coarse / fine)
+        print(f"{lim}: L1(B_y) {coarse:.3e} (32), {fine:.3e} (64), order {order:.2f}")
+        # Measured 1.59 (minmod) and 1.75 (mc): second order, the limiters clipping
+        # the extrema of the wave.
+        assert order > 1.5
+    # The monotonized-central slope, the Orszag-Tang default, diffuses less: measured
+    # 0.31 of minmod's error at 64 cells.
+    assert errors["mc"][1] < 0.4 * errors["minmod"][1]
+
+
+def test_unknown_limiter_is_refused():
+    with pytest.raises(ValueError, match="limiter must be one of"):
+        mhd2d.solve(alfven_wave(8), 5.0 / 3.0, 0.1, dx=1.0 / 8, limiter="superbee")
 
 
 def test_orszag_tang_conserves_total_energy():

@@ -1,7 +1,8 @@
 """Orszag-Tang figures against the 2D finite-volume reference
 (:mod:`jaxspmhd.reference.mhd2d`): energies per unit area against time (paper Fig. 5's
 quantities) and density maps beside the grid's (Fig. 4). The grid solution is computed
-once per run directory and resolution and kept there (``reference_mhd2d_N.npz``)."""
+once per run directory, resolution and slope limiter and kept there
+(``reference_mhd2d_N_LIMITER.npz``)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def grid_reference(times, cache_dir, cells: int = REFERENCE_CELLS):
     """The grid solution at ``times`` (ascending, > 0): a list of
     :class:`~jaxspmhd.reference.mhd2d.Grid2D`, read from or written to ``cache_dir``."""
     times = [float(t) for t in times if t > 0]
-    path = Path(cache_dir) / f"reference_mhd2d_{cells}.npz"
+    path = Path(cache_dir) / f"reference_mhd2d_{cells}_{mhd2d.DEFAULT_LIMITER}.npz"
     if path.exists():
         data = np.load(path)
         cached = np.asarray(data["t"])

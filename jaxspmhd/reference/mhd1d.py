@@ -126,15 +126,28 @@ def hlld_flux(wl, wr, bx, gamma):
     )
 
 
-def _minmod(a, b):
+def minmod(a, b):
+    """Minmod slope of the one-sided differences a, b: the smaller in magnitude where
+    they agree in sign, else 0 (the most diffusive TVD limiter)."""
     return np.where(a * b > 0, np.sign(a) * np.minimum(np.abs(a), np.abs(b)), 0.0)
+
+
+def monotonized_central(a, b):
+    """Monotonized-central slope (van Leer 1977, J. Comp. Phys. 23, 276): the central
+    difference (a + b) / 2, limited to twice the smaller one-sided difference, and 0
+    where a and b differ in sign (the least diffusive of the common TVD limiters)."""
+    limit = 2.0 * np.minimum(np.abs(a), np.abs(b))
+    return np.where(a * b > 0, np.sign(a) * np.minimum(0.5 * np.abs(a + b), limit), 0.0)
+
+
+LIMITERS = {"minmod": minmod, "mc": monotonized_central}
 
 
 def _rate(u, bx, gamma, dx):
     """-dF/dx with outflow (zero-gradient) boundaries, two ghost cells each side."""
     w = conserved_to_primitive(u, bx, gamma)
     w = np.concatenate([w[:, :1], w[:, :1], w, w[:, -1:], w[:, -1:]], axis=1)
-    slope = _minmod(w[:, 1:-1] - w[:, :-2], w[:, 2:] - w[:, 1:-1])
+    slope = minmod(w[:, 1:-1] - w[:, :-2], w[:, 2:] - w[:, 1:-1])
     centre = w[:, 1:-1]
     left_face = centre + 0.5 * slope  # right edge of each cell
     right_face = centre - 0.5 * slope  # left edge of each cell

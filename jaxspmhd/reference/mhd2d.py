@@ -1,5 +1,6 @@
 """Two-dimensional ideal MHD on a periodic uniform grid: second-order finite volumes
-(MUSCL reconstruction of primitive variables with the minmod limiter, SSP-RK2 in time),
+(MUSCL reconstruction of primitive variables with the monotonized-central limiter by
+default, or minmod; SSP-RK2 in time),
 the HLLD Riemann solver of :mod:`jaxspmhd.reference.mhd1d` at every face, and
 hyperbolic divergence cleaning (GLM, Dedner et al. 2002, J. Comp. Phys. 175, 645: the
 face's normal field and cleaning scalar from the GLM Riemann problem, Eqs. 41-42 of
@@ -17,9 +18,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from jaxspmhd.reference.mhd1d import hlld_flux
+from jaxspmhd.reference.mhd1d import LIMITERS, hlld_flux
 
 RHO, VX, VY, VZ, P, BX, BY, BZ = range(8)
+# The monotonized-central slope: at a given grid it has 0.31 of minmod's error on an
+# exact Alfven wave, and on Orszag-Tang it reaches at 128^2 the magnetic energy minmod
+# reaches at 256^2 (docs/validation.md).
+DEFAULT_LIMITER = "mc"
 # The 1D solver's order (rho, v_n, v_t1, v_t2, p, B_t1, B_t2) for a face normal to x
 # and to y (a cyclic permutation, so the tangential pair stays right-handed).
 _NORMAL = {
@@ -82,25 +87,21 @@ def fast_speed(w, gamma):
     return np.sqrt((gamma * w[P] + w[BX] ** 2 + w[BY] ** 2 + w[BZ] ** 2) / w[RHO])
 
 
-def _minmod(a, b):
-    return np.where(a * b > 0, np.sign(a) * np.minimum(np.abs(a), np.abs(b)), 0.0)
-
-
-def _faces(q, axis):
+def _faces(q, axis, limiter):
     """MUSCL states either side of the faces i + 1/2 along ``axis`` (periodic)."""
     ahead, behind = np.roll(q, -1, axis=axis), np.roll(q, 1, axis=axis)
-    slope = _minmod(q - behind, ahead - q)
+    slope = LIMITERS[limiter](q - behind, ahead - q)
     left = q + 0.5 * slope
     right = np.roll(q - 0.5 * slope, -1, axis=axis)
     return left, right
 
 
-def _face_flux(w, psi, axis, gamma, c_h):
+def _face_flux(w, psi, axis, gamma, c_h, limiter):
     """Fluxes (9 rows: the 8 conserved variables and psi) through the faces i + 1/2
     along ``axis`` (1: x, 0: y of the (ny, nx) arrays)."""
     order, normal = _NORMAL[axis]
-    wl, wr = _faces(w, axis + 1)
-    pl, pr = _faces(psi, axis)
+    wl, wr = _faces(w, axis + 1, limiter)
+    pl, pr = _faces(psi, axis, limiter)
     bl, br = wl[normal], wr[normal]
     bn = 0.5 * (bl + br) - 0.5 * (pr - pl) / c_h
     psi_n = 0.5 * (pl + pr) - 0.5 * c_h * (br - bl)
@@ -127,18 +128,22 @@ def _conserved_row(primitive_row: int) -> int:
     return primitive_row - 1
 
 
-def _rate(u, psi, gamma, dx, c_h):
+def _rate(u, psi, gamma, dx, c_h, limiter):
     w = to_primitive(u, gamma)
     rate = np.zeros((9, *psi.shape))
     for axis in (1, 0):
-        flux = _face_flux(w, psi, axis, gamma, c_h)
+        flux = _face_flux(w, psi, axis, gamma, c_h, limiter)
         rate -= (flux - np.roll(flux, 1, axis=axis + 1)) / dx
     return rate[:8], rate[8]
 
 
-def solve(w0, gamma, t_end, *, dx, cfl=0.3, damping=0.4, times=()):
+def solve(w0, gamma, t_end, *, dx, cfl=0.3, damping=0.4, times=(), limiter=DEFAULT_LIMITER):
     """Evolve the periodic state ``w0`` (8, ny, nx) to ``t_end``; returns the
-    :class:`Grid2D` at each of ``times`` (<= t_end) and at t_end."""
+    :class:`Grid2D` at each of ``times`` (<= t_end) and at t_end. ``limiter``: the
+    slope limiter of the reconstruction, a key of
+    :data:`~jaxspmhd.reference.mhd1d.LIMITERS`."""
+    if limiter not in LIMITERS:
+        raise ValueError(f"limiter must be one of {sorted(LIMITERS)}, got {limiter!r}")
     u = to_conserved(np.asarray(w0, dtype=np.float64), gamma)
     psi = np.zeros(u.shape[1:])
     t, out, pending = 0.0, [], sorted(float(s) for s in times if s < t_end)
@@ -148,9 +153,9 @@ def solve(w0, gamma, t_end, *, dx, cfl=0.3, damping=0.4, times=()):
         stop = pending[0] if pending else t_end
         dt = min(cfl * dx / speed, stop - t)
         c_h = speed  # the largest signal speed: c_h dt / dx <= cfl
-        du, dpsi = _rate(u, psi, gamma, dx, c_h)
+        du, dpsi = _rate(u, psi, gamma, dx, c_h, limiter)
         u1, psi1 = u + dt * du, psi + dt * dpsi
-        du1, dpsi1 = _rate(u1, psi1, gamma, dx, c_h)
+        du1, dpsi1 = _rate(u1, psi1, gamma, dx, c_h, limiter)
         u = 0.5 * (u + u1 + dt * du1)
         psi = 0.5 * (psi + psi1 + dt * dpsi1) * np.exp(-damping * c_h * dt / dx)
         t += dt
@@ -183,7 +188,7 @@ def orszag_tang_initial(n: int) -> tuple[np.ndarray, float]:
     return w, dx
 
 
-def orszag_tang(n: int = 256, t_end: float = 1.0, times=()):
+def orszag_tang(n: int = 256, t_end: float = 1.0, times=(), limiter: str = DEFAULT_LIMITER):
     """The Orszag-Tang vortex at ``times`` and ``t_end`` on n^2 cells."""
     w, dx = orszag_tang_initial(n)
-    return solve(w, ORSZAG_TANG_GAMMA, t_end, dx=dx, times=times)
+    return solve(w, ORSZAG_TANG_GAMMA, t_end, dx=dx, times=times, limiter=limiter)
