@@ -91,6 +91,7 @@ def test_batch_writes_a_run_per_member_equal_to_single_runs(tmp_path, capsys):
     [
         ("shock_tubes", ["brio-wu", "--set", "width"], "--set expects key=value"),
         ("energy_budget", ["missing.hdf5"], "no such file"),
+        ("field_energy", ["missing.hdf5"], "no such file"),
         ("field_budget", ["missing.hdf5", "--cylinder", "20", "2"], "no such file"),
     ],
 )

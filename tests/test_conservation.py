@@ -132,3 +132,29 @@ def test_direct_induction_gains_the_work_of_the_divb_correction():
     assert abs(budget["divb_correction_work"]) > 0.1 * lorentz
     rest = budget["dE_tot"] - budget["divb_correction_work"]
     assert abs(rest) < 1e-3 * lorentz, budget
+
+
+def test_field_energy_of_the_raw_and_the_smoothed_vector_potential_field():
+    """The Orszag-Tang field at t = 0 (32 x 32 x 6, B = (-sin 2 pi y, sin 4 pi x) /
+    sqrt(4 pi), whose energy per unit area is 1/(8 pi)): the raw B = curl A carries
+    nearly all of it, the kernel average of Eq. 10 (the force's B) less; without the
+    smoothing the two fields are one. Measured: raw 4.0% and smoothed 7.8% low (the SPH
+    curl and the kernel average of the lattice's 4 pi x mode)."""
+    import jaxspmhd as jsm
+    from jaxspmhd.studies.field_energy import field_energies
+
+    exact = 1.0 / (8.0 * np.pi) * 6 / 32  # per unit area times the slab thickness
+    errors = {}
+    for smooth in (True, False):
+        setup = jsm.build_setup(
+            "orszag-tang", n=32, nz=6, dtype="float64", smooth_field=smooth
+        )
+        energies = field_energies(setup, setup.state)
+        errors[smooth] = (energies["E_mag_raw"] / exact - 1, energies["E_mag"] / exact - 1)
+        print(
+            f"smooth_field={smooth}: raw {errors[smooth][0]:+.4f}, {errors[smooth][1]:+.4f}"
+        )
+    raw, force = errors[True]
+    assert -0.05 < raw < 0 and force < raw - 0.03
+    assert errors[False][0] == pytest.approx(errors[False][1], abs=1e-12)
+    assert errors[False][0] == pytest.approx(raw, abs=1e-12)
