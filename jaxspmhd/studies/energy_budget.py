@@ -8,8 +8,10 @@ derivative of E_mag = sum m |B|^2 / (2 rho) along the step's own rates, by forwa
 the vector potential): positions moving with v, the evolved field with its rate. The
 sum of the three is the rate at which the discretisation gains or loses energy; the
 magnetic rate plus the Lorentz work is the part that the induction and the force do not
-exchange, and ``divb_correction_work`` the part of the Lorentz work done by the
--B (div B) correction, which is not a stress divergence. With gravity, its work on the
+exchange (``dE_mag_raw_plus_lorentz_work`` the same with the energy of the vector
+potential's B = curl A in place of the force's smoothed B), and
+``divb_correction_work`` the part of the Lorentz work done by the -B (div B)
+correction, which is not a stress divergence. With gravity, its work on the
 gas and on the collisionless particles (``dE_kin_gravity``, ``dE_kin_collisionless``)
 is what the potential energy gives up, dW/dt = -(their sum), so ``dE_kin_hydro`` is
 the pressure and viscosity work alone and ``dE_tot`` the rate of E_kin + E_therm +
@@ -45,11 +47,15 @@ def evaluation_list(config, state):
     )
 
 
-def magnetic_energy_and_rate(setup, state, nbr, magnetic_rate, weights=None):
+def magnetic_energy_and_rate(
+    setup, state, nbr, magnetic_rate, weights=None, which: str = "force_field"
+):
     """(E_mag, dE_mag/dt) of ``state`` along its rates, as arrays (traceable): E_mag =
     sum w m |B|^2 / (2 rho) (w = ``weights`` (N,), 1 by default) through the density
     solve and the scheme's field, differentiated by ``jax.jvp`` with the positions
-    moving with v and the evolved field with ``magnetic_rate``."""
+    moving with v and the evolved field with ``magnetic_rate``. ``which``: the field of
+    :class:`~jaxspmhd.schemes.base.MagneticField` whose energy it is (the force's B,
+    or ``"raw_field"``, the vector potential's B = curl A before the smoothing)."""
     config, scheme, params = setup.config, setup.scheme, setup.params
     m = state.mass if weights is None else weights * state.mass
 
@@ -57,7 +63,7 @@ def magnetic_energy_and_rate(setup, state, nbr, magnetic_rate, weights=None):
         moved = state.replace(position=position, magnetic=magnetic)
         dens = density_of(config, moved, nbr)
         field = scheme.field(config, params, moved, dens, nbr)
-        return magnetic_energy(m, dens.density, field.force_field)
+        return magnetic_energy(m, dens.density, getattr(field, which))
 
     return jax.jvp(e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate))
 
@@ -87,6 +93,9 @@ def energy_terms(setup, state, nbr) -> dict[str, jax.Array]:
     rates = rates_of()
     without = rates_of(config.replace(lorentz_force=False))
     _, d_mag = magnetic_energy_and_rate(setup, state, nbr, rates.magnetic_rate)
+    _, d_mag_raw = magnetic_energy_and_rate(
+        setup, state, nbr, rates.magnetic_rate, which="raw_field"
+    )
     lorentz = work(rates.acceleration - without.acceleration)
     # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
     # of a stress, so it does work that no energy term returns: its share of the
@@ -114,6 +123,9 @@ def energy_terms(setup, state, nbr) -> dict[str, jax.Array]:
         "dE_therm": jnp.sum(state.mass * rates.energy_rate),
         "dE_mag": d_mag,
         "dE_mag_plus_lorentz_work": d_mag + lorentz,
+        # The same exchange with the energy of B = curl A, which the vector
+        # potential's smoothing (Eq. 10) leaves out of the force's B.
+        "dE_mag_raw_plus_lorentz_work": d_mag_raw + lorentz,
         "divb_correction_work": work(rates.acceleration - uncorrected.acceleration),
     }
     # the gravity's work and dW/dt cancel
