@@ -7,7 +7,7 @@ For direct induction, or with ``smooth_field=false``, the two are the same field
 
 Run as ``python -m jaxspmhd.studies.field_energy SNAPSHOT [SNAPSHOT ...]``: one JSON
 line per snapshot with t, E_kin, E_therm, E_mag (the force's B), E_mag_raw, and the
-totals with each (E_tot, E_tot_raw; the cleaning energy included).
+totals with each (E_tot, E_tot_raw; the cleaning energy E_clean included).
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ import functools
 import json
 
 import jax
-import jax.numpy as jnp
 
 from jaxspmhd.integration.rates import density_of
 from jaxspmhd.problems.restart import setup_from_snapshot
+from jaxspmhd.run.diagnostics import global_diagnostics
 from jaxspmhd.sph.mhd import magnetic_energy
 from jaxspmhd.studies._script import run_script
 from jaxspmhd.studies.energy_budget import evaluation_list
@@ -29,25 +29,24 @@ from jaxspmhd.studies.energy_budget import evaluation_list
 def field_energies(setup, state) -> dict[str, float]:
     """E_mag = sum m |B|^2 / (2 rho) of ``state`` with the force's B and with the raw
     B = curl A, from the density solve and the scheme's field on a fresh neighbour
-    list (one compiled program), with E_kin and E_therm of the state."""
+    list (one compiled program), with t, E_kin, E_therm and E_clean of the run's own
+    diagnostics (:func:`~jaxspmhd.run.diagnostics.global_diagnostics`)."""
     nbr = evaluation_list(setup.config, state)
-    terms = jax.jit(functools.partial(_energies, setup))(state, nbr)
+    terms = jax.jit(functools.partial(_magnetic_energies, setup))(state, nbr)
     out = {k: float(v) for k, v in terms.items()}
-    clean = float(setup.scheme.cleaning_energy(state))
-    base = out["E_kin"] + out["E_therm"] + clean
+    diag = global_diagnostics(state, setup.scheme)
+    out.update({k: diag[k] for k in ("t", "E_kin", "E_therm", "E_clean")})
+    base = out["E_kin"] + out["E_therm"] + out["E_clean"]
     out["E_tot"] = base + out["E_mag"]
     out["E_tot_raw"] = base + out["E_mag_raw"]
     return out
 
 
-def _energies(setup, state, nbr) -> dict[str, jax.Array]:
+def _magnetic_energies(setup, state, nbr) -> dict[str, jax.Array]:
     config, scheme, params = setup.config, setup.scheme, setup.params
     dens = density_of(config, state, nbr)
     field = scheme.field(config, params, state, dens, nbr)
     return {
-        "t": state.time,
-        "E_kin": 0.5 * jnp.sum(state.mass * jnp.sum(state.velocity**2, axis=-1)),
-        "E_therm": jnp.sum(state.mass * state.internal_energy),
         "E_mag": magnetic_energy(state.mass, dens.density, field.force_field),
         "E_mag_raw": magnetic_energy(state.mass, dens.density, field.raw_field),
     }
