@@ -150,7 +150,10 @@ def test_field_energy_of_the_raw_and_the_smoothed_vector_potential_field():
             "orszag-tang", n=32, nz=6, dtype="float64", smooth_field=smooth
         )
         energies = field_energies(setup, setup.state)
-        errors[smooth] = (energies["E_mag_raw"] / exact - 1, energies["E_mag"] / exact - 1)
+        errors[smooth] = (
+            energies["E_mag"] / exact - 1,
+            energies["E_mag_smoothed"] / exact - 1,
+        )
         print(
             f"smooth_field={smooth}: raw {errors[smooth][0]:+.4f}, {errors[smooth][1]:+.4f}"
         )

@@ -67,20 +67,16 @@ def advected_field(scheme):
 
 def lattice_response(kernel, spacing, h, density, omega):
     """The semi-discrete solution on the lattice: the SPH derivative of exp(i k x) is
-    i k_eff exp(i k x) with k_eff = -(1/(Omega rho)) sum_b m_b sin(k x_ab) dW/dx_ab,
-    and the smoothing of Eq. 10 multiplies it by sum_b W_ab cos(k x_ab) / sum_b W_ab
-    (sums over the lattice offsets, the particle itself included in the second)."""
+    i k_eff exp(i k x) with k_eff = -(1/(Omega rho)) sum_b m_b sin(k x_ab) dW/dx_ab
+    (a sum over the lattice offsets)."""
     reach = int(np.ceil(kernel.support * h / spacing))
     r = np.arange(-reach, reach + 1) * spacing
     dx = np.stack(np.meshgrid(r, r, r, indexing="ij"), axis=-1).reshape(-1, 3)
     dist = np.linalg.norm(dx, axis=1)
     mass = spacing**3
-    w = np.asarray(kernel.value(jnp.asarray(dist), h))
     safe = np.where(dist > 0, dist, 1.0)
     dw_dx = np.asarray(kernel.radial_derivative(jnp.asarray(dist), h)) * dx[:, 0] / safe
-    k_eff = -np.sum(mass * np.sin(K * dx[:, 0]) * dw_dx) / (omega * density)
-    smoothing = np.sum(w * np.cos(K * dx[:, 0])) / np.sum(w)
-    return k_eff, smoothing
+    return -np.sum(mass * np.sin(K * dx[:, 0]) * dw_dx) / (omega * density)
 
 
 @pytest.mark.parametrize("scheme", ["vector-potential", "direct-induction"])
@@ -90,15 +86,16 @@ def test_sine_field_is_advected_through_particles_at_rest(scheme):
     # B_y = -a cos(k (x - s)) has the Fourier coefficient -a exp(-i k s) / 2.
     coeff = -2.0 * np.mean(b[:, 1] * np.exp(-1j * K * x[:, 0]))
     shift, amplitude = -np.angle(coeff) / K, np.abs(coeff)
-    k_eff, smoothing = lattice_response(
+    k_eff = lattice_response(
         setup.config.kernel,
         1.0 / 16,
         float(state.smoothing_length[0]),
         float(state.density[0]),
         float(state.omega[0]),
     )
-    # The vector potential's B is the SPH curl of A_z = sin(k x) / k, smoothed.
-    expected_amplitude = smoothing * k_eff / K if scheme == "vector-potential" else 1.0
+    # The vector potential's B is the SPH curl of A_z = sin(k x) / k (the state holds
+    # it unsmoothed: the kernel average of Eq. 10 is the force's alone).
+    expected_amplitude = k_eff / K if scheme == "vector-potential" else 1.0
     print(
         f"{scheme}: shift {shift:.6f} (continuum {SPEED * T_END}, lattice "
         f"{SPEED * T_END * k_eff / K:.6f}), amplitude {amplitude:.6f} "

@@ -124,6 +124,35 @@ def test_curl_of_analytic_vector_potential_with_linear_part():
     assert np.max(np.abs(b[:, 1:])) < 1e-12
 
 
+def test_state_holds_curl_a_not_the_force_smoothed_field():
+    """The vector potential's state (and so its diagnostics and snapshots) holds
+    B = curl A; the kernel average of Eq. 10 is the force's alone. On the Orszag-Tang
+    field (16 x 16 x 6, float64), against the analytic B = (-sin 2 pi y, sin 4 pi x, 0)
+    / sqrt(4 pi): measured rms errors 0.0889 (curl A) and 0.170 (smoothed) of the rms
+    field."""
+    from jaxspmhd.integration.rates import density_of
+    from jaxspmhd.studies.energy_budget import evaluation_list
+
+    setup = build_setup("orszag-tang", n=16, nz=6, dtype="float64")
+    state = Run(setup, None, progress=False).steps(0)
+    x = np.asarray(state.position)
+    exact = np.stack(
+        [-np.sin(2 * np.pi * x[:, 1]), np.sin(4 * np.pi * x[:, 0]), np.zeros(len(x))], 1
+    ) / np.sqrt(4 * np.pi)
+    nbr = evaluation_list(setup.config, state)
+    field = setup.scheme.field(
+        setup.config, setup.params, state, density_of(setup.config, state, nbr), nbr
+    )
+    b = np.asarray(state.magnetic_field)
+
+    def rms(d):
+        return np.sqrt(np.mean(np.sum(d**2, axis=1)) / np.mean(np.sum(exact**2, axis=1)))
+
+    assert np.max(np.abs(b - np.asarray(field.raw_field))) < 1e-5
+    assert rms(b - exact) < 0.095
+    assert rms(np.asarray(field.force_field) - exact) > 1.5 * rms(b - exact)
+
+
 @pytest.mark.parametrize(
     "scheme",
     ["vector-potential", pytest.param("direct-induction", marks=pytest.mark.slow)],

@@ -72,15 +72,21 @@ def error_against_exact(setup, positions, fields, b1=0.0):
 def test_vector_potential_keeps_the_toroidal_ring_stationary():
     setup, positions, fields, _ = disk_run("vector-potential")
     first, last = error_against_exact(setup, positions, fields)
-    b_r, b_phi, b_z = cylindrical_components(positions[-1], fields[-1])
+    b0 = float(setup.options["b0"])
+    b_r = [cylindrical_components(x, b)[0] for x, b in zip(positions, fields, strict=True)]
+    b_z = fields[-1][:, 2]
     mean_b = [np.mean(np.linalg.norm(b, axis=1)) for b in fields]
     print(f"error {first:.6f} -> {last:.6f}, mean |B| {mean_b[0]:.6e} -> {mean_b[1]:.6e}")
-    # The SPH curl smooths the field's jumps at r = 1 and 2 (an error of 0.17 b0 at this
+    b_r_max = [float(np.max(np.abs(b))) / b0 for b in b_r]
+    print(f"max |B_r| / b0 {b_r_max[0]:.3e} -> {b_r_max[1]:.3e}")
+    # The SPH curl smooths the field's jumps at r = 1 and 2 (an error of 0.134 b0 at this
     # resolution): it must not change while the flow turns the ring twice.
     assert abs(last - first) < 1e-4
     assert abs(mean_b[1] / mean_b[0] - 1.0) < 1e-5
-    assert np.max(np.abs(b_r)) < 1e-3 * float(setup.options["b0"])
-    assert np.max(np.abs(b_z)) < 1e-3 * float(setup.options["b0"])
+    # B_r is the SPH curl's error on the random-phase rings beside the jumps (measured
+    # 6.4e-3 b0 at t = 0, 6.2e-3 at the end): it stays what it was, it does not grow.
+    assert b_r_max[1] < 1e-2 and b_r_max[1] < 1.1 * b_r_max[0]
+    assert np.max(np.abs(b_z)) < 1e-3 * b0
 
 
 def test_direct_induction_grows_a_radial_field_from_the_ring():
@@ -95,9 +101,9 @@ def test_direct_induction_grows_a_radial_field_from_the_ring():
     assert last > 1.4 * first
 
 
-def smoothed_curl(setup, state, potential):
+def sph_curl(setup, state, potential):
     """The vector potential's B for the given A on the final particles: the SPH curl
-    (paper Eq. 2) smoothed with Eq. 10, on a fresh neighbour list."""
+    (paper Eq. 2), on a fresh neighbour list (the state holds B unsmoothed)."""
     kernel, box = setup.config.kernel, setup.config.box
     nbr = build_neighbour_list(
         state.position, state.smoothing_length, box, kernel.support, setup.config.skin
@@ -113,10 +119,7 @@ def smoothed_curl(setup, state, potential):
         box,
         state.position,
     )
-    smoothed = operators.kernel_smooth(
-        kernel, raw, state.smoothing_length, nbr, box, state.position
-    )
-    return np.asarray(smoothed)
+    return np.asarray(raw)
 
 
 def test_radial_seed_winds_up_as_the_exact_solution():
@@ -130,7 +133,7 @@ def test_radial_seed_winds_up_as_the_exact_solution():
     # The scheme carries A_z with the particles as the exact solution does: its B is
     # the SPH B of the exact A(x, t) at the particles, to the time integration.
     exact_a = rotating_disk.exact_potential(positions[-1], times[-1], 0.0, b1)
-    expected = smoothed_curl(setup, state, exact_a)
+    expected = sph_curl(setup, state, exact_a)
     scale = np.sqrt(np.mean(np.sum(expected**2, axis=1)))
     deviation = np.sqrt(np.mean(np.sum((fields[-1] - expected) ** 2, axis=1))) / scale
     # Against the closed-form B: the change between the outputs (the static error of
@@ -143,7 +146,7 @@ def test_radial_seed_winds_up_as_the_exact_solution():
     signal = np.sqrt(np.mean(np.sum(exact_change[inside] ** 2, axis=1)))
     print(f"B against the SPH B of the exact A: {deviation:.3e}; change: error {error:.4e}")
     print(f"against its rms {signal:.4e}")
-    assert deviation < 2e-5  # measured 4.4e-6
-    # Measured 0.165: the kernel smoothing (Eq. 10) and the SPH curl at 16 h per
-    # wavelength of the wound pattern (without the smoothing: 0.089).
-    assert error < 0.2 * signal
+    assert deviation < 1e-12  # measured 1.4e-15: A_z is carried exactly
+    # Measured 0.089: the SPH curl at 16 h per wavelength of the wound pattern (the
+    # force's B, smoothed with Eq. 10, is 0.165 off).
+    assert error < 0.1 * signal

@@ -47,8 +47,9 @@ class State:
     Magnetic fields (zero in pure hydrodynamics): ``magnetic`` is the evolved variable
     of the scheme (B for direct induction, the periodic part of A for the vector
     potential), ``cleaning`` its scalar (psi / c_h or the gauge phi), both with their
-    rates; ``magnetic_field`` is the B the force uses (smoothed for the vector potential)
-    and ``magnetic_divergence`` div B of the unsmoothed field.
+    rates; ``magnetic_field`` is the field B (B = curl A for the vector potential,
+    before the kernel average of Eq. 10 that only the Lorentz force uses) and
+    ``magnetic_divergence`` its div B.
 
     ``collisionless``: the dark-matter particles of a run with a live halo, or None.
     """

@@ -21,12 +21,12 @@ driver and the traced run are those of global steps.
   whose step ends with the substep are active: their rates are computed on the fields
   of all particles predicted to that time (q_i + tau_i dq_i/dt, tau_i the time since
   particle i's step began, as the global step predicts v, u and the field), with the
-  inactive particles' density, h and Omega, and the vector potential's unsmoothed B
-  (evaluated for all at the cycle's start), held from their last update. Each active
-  particle takes the closing kick of its step and the opening kick of the next (KDK,
-  :mod:`~jaxspmhd.integration.kdk`, with its own Delta_i), and may move to a smaller
-  bin (its new dt_i, two above its neighbours); it moves to a larger one only at the
-  next cycle. The last substep ends every particle's step.
+  inactive particles' density, h and Omega, and the vector potential's unsmoothed and
+  smoothed B (evaluated for all at the cycle's start), held from their last update.
+  Each active particle takes the closing kick of its step and the opening kick of the
+  next (KDK, :mod:`~jaxspmhd.integration.kdk`, with its own Delta_i), and may move to a
+  smaller bin (its new dt_i, two above its neighbours); it moves to a larger one only
+  at the next cycle. The last substep ends every particle's step.
 - The active set's rates (``Config.timestep_design``): ``"compacted"`` gathers the
   active particles' rows into the smallest of the capacities N, N/2, ..., N/32 that
   holds them (``lax.switch``; the density and force loops run over those rows only,
@@ -125,8 +125,9 @@ def capacities(n: int, design: str) -> tuple[int, ...]:
     return tuple(sizes)
 
 
-def _stale_rates(state: State, raw_field) -> Rates:
-    """The state's own rates, as a substep without active particles returns them."""
+def _stale_rates(state: State, held: tuple) -> Rates:
+    """The state's own rates, as a substep without active particles returns them;
+    ``held`` is the (raw, force) B pair the cycle carries."""
     return Rates(
         state.density,
         state.smoothing_length,
@@ -137,10 +138,10 @@ def _stale_rates(state: State, raw_field) -> Rates:
         state.signal_speed,
         state.magnetic_rate,
         state.cleaning_rate,
-        state.magnetic_field,
+        held[1],
         state.magnetic_divergence,
         None if state.collisionless is None else state.collisionless.acceleration,
-        raw_field,
+        held[0],
     )
 
 
@@ -235,7 +236,7 @@ class BlockCycle:
                 predicted,
             )
 
-        def rates_of(predicted: State, nbr, active, dark_active, raw, t_sub) -> Rates:
+        def rates_of(predicted: State, nbr, active, dark_active, held, t_sub) -> Rates:
             count = jnp.sum(active.astype(jnp.int32))
             fits = [count <= size for size in sizes]
             gravity_field = None
@@ -269,14 +270,15 @@ class BlockCycle:
                         t_sub,
                         scheme,
                         rows=rows.astype(jnp.int32),
-                        raw_field=raw,
+                        raw_field=held[0],
+                        force_field=held[1],
                         dark_rows=dark_rows,
                         gravity_field=gravity_field,
                     )
 
                 return branch
 
-            branches = [lambda p, nbr: _stale_rates(p, raw), full]
+            branches = [lambda p, nbr: _stale_rates(p, held), full]
             branches += [compacted(k) for k in range(1, len(sizes))]
             # 0: nothing active; else the smallest capacity that holds the active sets
             index = jnp.where(count == 0, 0, sum(f.astype(jnp.int32) for f in fits))
@@ -298,7 +300,7 @@ class BlockCycle:
             )
 
         def substep(s, carry):
-            current, raw, bins, dark_bins, nbr, aux, ok = carry
+            current, held, bins, dark_bins, nbr, aux, ok = carry
             active, tau, half = phase(s, bins)
             t_sub = jnp.where(s + 1 == substeps, t_end, state.time + (s + 1) * base)
             v_half = current.velocity + half[:, None] * current.acceleration
@@ -337,7 +339,7 @@ class BlockCycle:
                     nbr, aux = covering_list(
                         nbr, aux, x_new, h_build, box, support, rebuild, i == 0, batch_axis
                     )
-                    new_rates = rates_of(predicted, nbr, active, dark_active, raw, t_sub)
+                    new_rates = rates_of(predicted, nbr, active, dark_active, held, t_sub)
                     h = jnp.where(
                         active, new_rates.smoothing_length, current.smoothing_length
                     )
@@ -357,7 +359,7 @@ class BlockCycle:
                 )
 
             rates, nbr, aux, valid = lax.fori_loop(
-                0, 2, attempt, (_stale_rates(predicted, raw), nbr, aux, jnp.asarray(False))
+                0, 2, attempt, (_stale_rates(predicted, held), nbr, aux, jnp.asarray(False))
             )
             updated = kicked(current, v_half, half, rates)
             new = current.replace(
@@ -385,13 +387,18 @@ class BlockCycle:
                 lambda w: w,
                 wanted,
             )
-            raw = jnp.where(active[:, None], rates.raw_magnetic_field, raw)
+            held = tuple(
+                jnp.where(active[:, None], new_field, old_field)
+                for new_field, old_field in zip(
+                    (rates.raw_magnetic_field, rates.magnetic_field), held, strict=True
+                )
+            )
             if dark is not None:
                 new, dark_bins = dark_kicked(
                     new, dark_active, dark_v_half, dark_half, dark_x, dark_bins, rates
                 )
             ok = every_member(ok & valid, batch_axis)
-            return new, raw, jnp.where(active, lowered, bins), dark_bins, nbr, aux, ok
+            return new, held, jnp.where(active, lowered, bins), dark_bins, nbr, aux, ok
 
         def dark_kicked(new: State, active, v_half, half, x, bins, rates: Rates):
             """The collisionless particles after a substep: all drifted to ``x``, the
@@ -435,15 +442,17 @@ class BlockCycle:
             # after a substep the list could not cover, the rest are skipped
             return lax.cond(carry[-1], lambda c: substep(s, c), lambda c: c, carry)
 
-        # The unsmoothed B of every particle at the cycle's start, which the active
-        # particles' field loops read where a neighbour is not active.
-        held = Density(state.density, state.smoothing_length, state.omega, state.omega)
-        raw = scheme.field(config, params, state, held, nbr).raw_field
+        # The unsmoothed B and the force's B of every particle at the cycle's start,
+        # which the active particles' field and force loops read where a neighbour is
+        # not active (the state holds only the unsmoothed B).
+        density = Density(state.density, state.smoothing_length, state.omega, state.omega)
+        start = scheme.field(config, params, state, density, nbr)
+        held = (start.raw_field, start.force_field)
         current, _, _, _, nbr, aux, ok = lax.fori_loop(
             0,
             substeps,
             guarded,
-            (state, raw, bins, dark_bins, nbr, aux, jnp.asarray(True)),
+            (state, held, bins, dark_bins, nbr, aux, jnp.asarray(True)),
         )
         dt = run_timestep(
             config,

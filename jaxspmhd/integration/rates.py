@@ -115,6 +115,7 @@ def compute_rates(
     raw_field=None,
     dark_rows=None,
     gravity_field=None,
+    force_field=None,
 ) -> Rates:
     """Density and h (Newton–Raphson), the scheme's B, then accelerations, du/dt,
     d alpha/dt and the induction rates.
@@ -125,9 +126,11 @@ def compute_rates(
     active particles' loops read, and gets meaningless rates. The scheme's field
     loops (B = curl A and its smoothing) still run over every particle, as the active
     ones read their neighbours' B, except that with ``raw_field`` (N, 3), the other
-    particles' unsmoothed B, the vector potential's curl and smoothing run over the
-    active rows too (not with the resistivity switch, whose alpha_B every pair reads).
-    The rates' ``raw_magnetic_field`` is the unsmoothed B. ``dark_rows`` (L,)
+    particles' unsmoothed B, and ``force_field`` (N, 3), their force's B, the vector
+    potential's curl and smoothing run over the active rows too (not with the
+    resistivity switch, whose alpha_B every pair reads). The rates'
+    ``magnetic_field`` is the force's B, ``raw_magnetic_field`` the unsmoothed B, which
+    the state keeps (:func:`rate_fields`). ``dark_rows`` (L,)
     (collisionless ids padded with M), with ``rows``: the collisionless particles whose
     gravity is wanted; the others get zero. ``gravity_field``, optional: the pair
     :func:`gravity` returns, computed by the caller for these rows."""
@@ -151,7 +154,7 @@ def compute_rates(
         and not (getattr(scheme, "resistivity", False) and scheme.resistivity_switch)
     )
     if partial:
-        field = scheme.field(config, params, state, dens, loops, raw_field)
+        field = scheme.field(config, params, state, dens, loops, raw_field, force_field)
     else:
         field = scheme.field(config, params, state, dens, nbr)
     magnetic_field = field.force_field if scheme.magnetic else None
@@ -318,7 +321,10 @@ def _with_rates(state: State, rates: Rates, params: Params, config: Config) -> S
 
 
 def rate_fields(rates: Rates) -> dict[str, jax.Array]:
-    """The :class:`~jaxspmhd.core.state.State` fields that hold ``rates``, by name."""
+    """The :class:`~jaxspmhd.core.state.State` fields that hold ``rates``, by name.
+    The state keeps the unsmoothed B (B = curl A for the vector potential, the field
+    the scheme evolves), not the force's kernel average of Eq. 10: the diagnostics,
+    snapshots and maps report the field itself."""
     return dict(
         density=rates.density,
         smoothing_length=rates.smoothing_length,
@@ -329,7 +335,7 @@ def rate_fields(rates: Rates) -> dict[str, jax.Array]:
         signal_speed=rates.signal_speed,
         magnetic_rate=rates.magnetic_rate,
         cleaning_rate=rates.cleaning_rate,
-        magnetic_field=rates.magnetic_field,
+        magnetic_field=rates.raw_magnetic_field,
         magnetic_divergence=rates.magnetic_divergence,
     )
 

@@ -141,7 +141,8 @@ class Simulation(NamedTuple):
 def diagnostics(state: State) -> dict[str, jax.Array]:
     """Traced diagnostics of ``state``: t, step, E_kin = sum m v^2 / 2, E_therm =
     sum m u, E_mag = sum m |B|^2 / (2 rho), mass-weighted mean |B|, and the mean and
-    maximum of h |div B| / |B| (0 where B = 0)."""
+    maximum of h |div B| / |B| (0 where B = 0); B is the state's field (B = curl A for
+    the vector potential, unsmoothed)."""
     m = state.mass
     b2 = jnp.sum(state.magnetic_field**2, axis=-1)
     positive = b2 > 0

@@ -14,6 +14,11 @@ def global_diagnostics(state: State, scheme=None) -> dict[str, float]:
     otherwise), E_tot their sum, mean |B| (mass weighted), h |div B| / |B| (mean and
     max), momenta sum m v and sum m x cross v.
 
+    B is the state's field: B = curl A for the vector potential, not the kernel average
+    of Eq. 10 that the Lorentz force uses (the scheme evolves A, and the energy the
+    induction of A and the force's work exchange is that of B = curl A:
+    docs/validation.md, "The field's own energy").
+
     Collisionless particles, where the state has them, count in E_kin and in both
     momenta (the conserved totals are those of all particles); the field terms are the
     gas's.

@@ -177,18 +177,21 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
 
 
-def diffusion_pair(a, b, geom, q_ab):
+def diffusion_pair(a, b, geom, q_ab, b_ab=None):
     """Explicit diffusion of one pair (paper Eq. 12, rho_ab the pair mean):
     m_b / rho_ab^2 Q_ab (dW/dr)/r for dQ_a/dt = 2 eta_a rho_a sum_b (...), and its Ohmic
     heating m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r, summed into du_a/dt = -eta_a sum_b (...):
     for Q = B and equal h the magnetic energy the diffusion removes is the heat it gives
     (sum_ab K_ab B_a . B_ab = sum_ab K_ab |B_ab|^2 / 2 for the symmetric
     K_ab = m_a m_b F_ab / rho_ab^2); for the vector potential, whose diffusion acts on A,
-    it is the same estimate of eta |curl B|^2 / rho from the B of the force.
+    it is the same estimate of eta |curl B|^2 / rho from ``b_ab`` (3, K), the pair's
+    B = curl A difference (the field whose energy the diagnostics count; default: the
+    force's B of ``a`` and ``b``).
     Returns (sum terms for Q without 2 eta rho_a, heating without -eta)."""
     rho_ab = 0.5 * (a.density + b.density)
     coeff = b.mass / rho_ab**2 * geom.dw_a * geom.inv_r
-    b_ab = a.magnetic_field[:, None] - b.magnetic_field
+    if b_ab is None:
+        b_ab = a.magnetic_field[:, None] - b.magnetic_field
     return coeff * q_ab, coeff * jnp.sum(b_ab * b_ab, axis=0)
 
 
@@ -211,7 +214,7 @@ def add_dissipation(rate, params, dens, lap, resistive):
     return rate, heating, resistive_rate
 
 
-def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
+def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
     c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
@@ -227,7 +230,8 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
 
     ``a`` and ``b`` are the force loop's :class:`~jaxspmhd.sph.hydro.ForceParticle`
     values (B is their ``magnetic_field``, alpha_B their scheme's
-    ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b.
+    ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b; ``b_ab`` (3, K), optional, the
+    B difference the heating takes (the vector potential's B = curl A).
     Returns (sum terms for Q without rho_a, heating, |c_ab|)."""
     if speed == "fast":
         v_sig = jnp.maximum(a.signal_speed, b.signal_speed)
@@ -237,7 +241,8 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear"):
     f_a = geom.dw_a * a.inverse_omega_density2
     f_b = geom.dw_b * b.inverse_omega_density2
     coeff = 0.5 * b.mass * alpha * v_sig * (f_a + f_b)
-    b_ab = a.magnetic_field[:, None] - b.magnetic_field
+    if b_ab is None:
+        b_ab = a.magnetic_field[:, None] - b.magnetic_field
     return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0), -coeff
 
 
@@ -253,7 +258,9 @@ class MagneticScheme(Protocol):
     - ``initial_magnetic(position, vector_potential, magnetic_field)``: the evolved
       variable and its cleaning scalar at t = 0 from the problem's A(x) and B(x) (numpy).
     - ``field(config, params, state, dens, nbr) -> MagneticField``: the B of the force
-      (the vector potential's curl and smoothing loops).
+      and the unsmoothed B (the vector potential's curl and smoothing loops); a block
+      timestep's substep passes ``raw_field`` and ``force_field``, the inactive
+      particles' two fields.
     - ``induction_fields(...)`` and ``induction_term(config, a, b, pair, geom)``: the
       scheme's per-particle fields (a NamedTuple, or None) and the pair terms summed
       inside the hydro force loop; ``a`` and ``b`` are
@@ -273,7 +280,9 @@ class MagneticScheme(Protocol):
 
     def initial_magnetic(self, position, vector_potential, magnetic_field): ...
 
-    def field(self, config, params, state, dens, nbr, raw_field=None) -> MagneticField: ...
+    def field(
+        self, config, params, state, dens, nbr, raw_field=None, force_field=None
+    ) -> MagneticField: ...
 
     def induction_fields(self, config, params, state, dens, field, fast): ...
 

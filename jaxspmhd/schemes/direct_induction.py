@@ -90,7 +90,7 @@ class DirectInduction:
         """B from the analytic curl of the problem's A (so both schemes start alike)."""
         return np.asarray(magnetic_field(position)), np.zeros(len(position))
 
-    def field(self, config, params, state, dens, nbr, raw_field=None):
+    def field(self, config, params, state, dens, nbr, raw_field=None, force_field=None):
         b = state.magnetic
         if self.resistivity and self.resistivity_switch:
             _, div, alpha_b = field_loop(

@@ -28,7 +28,7 @@ class Hydro:
         n = len(position)
         return np.zeros((n, 3)), np.zeros(n)
 
-    def field(self, config, params, state, dens, nbr, raw_field=None):
+    def field(self, config, params, state, dens, nbr, raw_field=None, force_field=None):
         zeros = jnp.zeros_like(state.magnetic)
         scalar = jnp.zeros_like(state.cleaning)
         return MagneticField(zeros, zeros, scalar, scalar)

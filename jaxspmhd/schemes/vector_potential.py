@@ -41,6 +41,9 @@ class VectorPotentialParticle(NamedTuple):
     gauge_scalar: jax.Array  # (N,) phi
     total_vector_potential: jax.Array | None = None  # (N, 3) A with G x_a (galilean)
     resistivity_alpha: jax.Array | None = None  # (N,) alpha_B (artificial resistivity)
+    # (N, 3) B = curl A before the smoothing, for the heating of the diffusion and the
+    # resistivity (None when they are off or B is not smoothed: the force's B is it)
+    field: jax.Array | None = None
 
 
 @dataclass(frozen=True)
@@ -60,7 +63,8 @@ class VectorPotential:
       with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
       the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
       plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), which heats
-      the gas by du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r (Ohmic),
+      the gas by du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r (Ohmic, with
+      the unsmoothed B = curl A),
     dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
       c_h = cleaning_speed x fast speed, div A from Eq. 7 (``gauge_cleaning`` off: phi
       stays 0, the gauge is the one Eq. 5 keeps by itself),
@@ -186,11 +190,11 @@ class VectorPotential:
             a_ab = a_ab + gradient @ dx
         return a_ab
 
-    def field(self, config, params, state, dens, nbr, raw_field=None):
+    def field(self, config, params, state, dens, nbr, raw_field=None, force_field=None):
         """B = curl A (raw) and its kernel average (Eq. 10), div B and alpha_B. With
-        ``nbr`` an :class:`~jaxspmhd.neighbours.lists.ActiveRows` and ``raw_field`` the
-        other particles' raw B, only the active rows are computed; the others keep
-        ``raw_field`` and the state's force field."""
+        ``nbr`` an :class:`~jaxspmhd.neighbours.lists.ActiveRows`, ``raw_field`` and
+        ``force_field`` the other particles' raw and force B, only the active rows are
+        computed; the others keep those two."""
         kernel = config.kernel
         gradient = self._gradient(state.magnetic.dtype)
         fields = field_particles(state, dens, state.magnetic)
@@ -212,7 +216,7 @@ class VectorPotential:
         if raw_field is not None:
             active = nbr.active()[:, None]
             raw = jnp.where(active, raw, raw_field)
-        force_field, div, alpha_b = field_loop(
+        smoothed, div, alpha_b = field_loop(
             config,
             params,
             state,
@@ -223,8 +227,8 @@ class VectorPotential:
             switch=self.resistivity and self.resistivity_switch,
         )
         if active is not None:
-            force_field = jnp.where(active, force_field, state.magnetic_field)
-        return MagneticField(force_field, raw, div, alpha_b)
+            smoothed = jnp.where(active, smoothed, force_field)
+        return MagneticField(smoothed, raw, div, alpha_b)
 
     def cleaning_energy(self, state) -> float:
         """The gauge scalar phi carries no energy."""
@@ -238,11 +242,13 @@ class VectorPotential:
             # periodic faces (B is unaffected).
             gradient = self._gradient(state.magnetic.dtype)
             total = state.magnetic + state.position @ gradient.T
+        heated = self.smooth and (self.diffusion or self.resistivity)
         return VectorPotentialParticle(
             vector_potential=state.magnetic,
             gauge_scalar=state.cleaning,
             total_vector_potential=total,
             resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
+            field=field.raw_field if heated else None,
         )
 
     def induction_term(self, config, a, b, pair, geom):
@@ -270,11 +276,13 @@ class VectorPotential:
             # form becomes v_a x (curl A)_a (v x (g x A_ab) = g (v . A_ab) - A_ab (v . g)).
             rate = rate - b.mass * jnp.sum(a.velocity[:, None] * grad, axis=0) * a_ab
         div = b.mass * jnp.sum(a_ab * grad, axis=0)
-        # Diffusion and resistivity act on the periodic part only: exact for G x.
+        # Diffusion and resistivity act on the periodic part only: exact for G x. Their
+        # heating takes the B = curl A differences, the field whose energy they remove.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
-        lap = diffusion_pair(a, b, geom, periodic_ab) if self.diffusion else None
+        b_ab = None if own.field is None else own.field[:, None] - other.field
+        lap = diffusion_pair(a, b, geom, periodic_ab, b_ab) if self.diffusion else None
         resistive = (
-            resistive_pair(a, b, geom, periodic_ab, self.resistivity_speed)
+            resistive_pair(a, b, geom, periodic_ab, self.resistivity_speed, b_ab)
             if self.resistivity
             else None
         )

@@ -3,13 +3,13 @@ by term, from the scheme's own rates.
 
 dE_kin/dt = sum m v . a, split into the hydrodynamic and the Lorentz part (the rates
 with the Lorentz force off and on); dE_therm/dt = sum m du/dt; dE_mag/dt is the time
-derivative of E_mag = sum m |B|^2 / (2 rho) along the step's own rates, by forward mode
-(``jax.jvp``) through the density solve and the scheme's field (curl and smoothing for
-the vector potential): positions moving with v, the evolved field with its rate. The
-sum of the three is the rate at which the discretisation gains or loses energy; the
-magnetic rate plus the Lorentz work is the part that the induction and the force do not
-exchange (``dE_mag_raw_plus_lorentz_work`` the same with the energy of the vector
-potential's B = curl A in place of the force's smoothed B), and
+derivative of E_mag = sum m |B|^2 / (2 rho) (B the diagnostics' field, B = curl A for
+the vector potential) along the step's own rates, by forward mode (``jax.jvp``) through
+the density solve and the scheme's field: positions moving with v, the evolved field
+with its rate. The sum of the three is the rate at which the discretisation gains or
+loses energy; the magnetic rate plus the Lorentz work is the part that the induction and
+the force do not exchange (``dE_mag_smoothed_plus_lorentz_work`` the same with the
+energy of the force's B, the vector potential's kernel average of Eq. 10), and
 ``divb_correction_work`` the part of the Lorentz work done by the -B (div B)
 correction, which is not a stress divergence. With gravity, its work on the
 gas and on the collisionless particles (``dE_kin_gravity``, ``dE_kin_collisionless``)
@@ -47,15 +47,14 @@ def evaluation_list(config, state):
     )
 
 
-def magnetic_energy_and_rate(
-    setup, state, nbr, magnetic_rate, weights=None, which: str = "force_field"
-):
-    """(E_mag, dE_mag/dt) of ``state`` along its rates, as arrays (traceable): E_mag =
-    sum w m |B|^2 / (2 rho) (w = ``weights`` (N,), 1 by default) through the density
-    solve and the scheme's field, differentiated by ``jax.jvp`` with the positions
-    moving with v and the evolved field with ``magnetic_rate``. ``which``: the field of
-    :class:`~jaxspmhd.schemes.base.MagneticField` whose energy it is (the force's B,
-    or ``"raw_field"``, the vector potential's B = curl A before the smoothing)."""
+def magnetic_energies_and_rates(setup, state, nbr, magnetic_rate, weights=None):
+    """({field: E_mag}, {field: dE_mag/dt}) of ``state`` along its rates, as arrays
+    (traceable), for both fields of :class:`~jaxspmhd.schemes.base.MagneticField`:
+    ``"raw_field"`` (B = curl A for the vector potential, the diagnostics' field) and
+    ``"force_field"`` (the force's B, smoothed by Eq. 10). E_mag = sum w m |B|^2 /
+    (2 rho) (w = ``weights`` (N,), 1 by default) through the density solve and the
+    scheme's field, differentiated by one ``jax.jvp`` with the positions moving with v
+    and the evolved field with ``magnetic_rate``."""
     config, scheme, params = setup.config, setup.scheme, setup.params
     m = state.mass if weights is None else weights * state.mass
 
@@ -63,7 +62,10 @@ def magnetic_energy_and_rate(
         moved = state.replace(position=position, magnetic=magnetic)
         dens = density_of(config, moved, nbr)
         field = scheme.field(config, params, moved, dens, nbr)
-        return magnetic_energy(m, dens.density, getattr(field, which))
+        return {
+            which: magnetic_energy(m, dens.density, getattr(field, which))
+            for which in ("raw_field", "force_field")
+        }
 
     return jax.jvp(e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate))
 
@@ -92,10 +94,8 @@ def energy_terms(setup, state, nbr) -> dict[str, jax.Array]:
 
     rates = rates_of()
     without = rates_of(config.replace(lorentz_force=False))
-    _, d_mag = magnetic_energy_and_rate(setup, state, nbr, rates.magnetic_rate)
-    _, d_mag_raw = magnetic_energy_and_rate(
-        setup, state, nbr, rates.magnetic_rate, which="raw_field"
-    )
+    _, d_mags = magnetic_energies_and_rates(setup, state, nbr, rates.magnetic_rate)
+    d_mag, d_mag_smoothed = d_mags["raw_field"], d_mags["force_field"]
     lorentz = work(rates.acceleration - without.acceleration)
     # The -B (div B) correction of the force (Borve et al. 2001) is not the divergence
     # of a stress, so it does work that no energy term returns: its share of the
@@ -123,9 +123,10 @@ def energy_terms(setup, state, nbr) -> dict[str, jax.Array]:
         "dE_therm": jnp.sum(state.mass * rates.energy_rate),
         "dE_mag": d_mag,
         "dE_mag_plus_lorentz_work": d_mag + lorentz,
-        # The same exchange with the energy of B = curl A, which the vector
-        # potential's smoothing (Eq. 10) leaves out of the force's B.
-        "dE_mag_raw_plus_lorentz_work": d_mag_raw + lorentz,
+        # The same exchange with the energy of the force's B, the vector potential's
+        # kernel average of B = curl A (Eq. 10).
+        "dE_mag_smoothed": d_mag_smoothed,
+        "dE_mag_smoothed_plus_lorentz_work": d_mag_smoothed + lorentz,
         "divb_correction_work": work(rates.acceleration - uncorrected.acceleration),
     }
     # the gravity's work and dW/dt cancel

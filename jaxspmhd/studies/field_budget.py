@@ -2,11 +2,11 @@
 energy of a region of particles, split between the terms of the scheme's induction
 equation.
 
-The rate of E_mag = sum over the region of m |B|^2 / (2 rho) along the scheme's own
-rates is taken by forward mode
-(:func:`~jaxspmhd.studies.energy_budget.magnetic_energy_and_rate`: positions moving with v,
-the evolved field, B for direct induction and A for the vector potential, with its
-rate). A term's share is the full rate less the rate of the same
+The rate of E_mag = sum over the region of m |B|^2 / (2 rho) (B the diagnostics' field,
+B = curl A for the vector potential) along the scheme's own rates is taken by forward
+mode (:func:`~jaxspmhd.studies.energy_budget.magnetic_energies_and_rates`: positions
+moving with v, the evolved field, B for direct induction and A for the vector potential,
+with its rate). A term's share is the full rate less the rate of the same
 state with that term switched off:
 
 - ``artificial_resistivity``: the rates with ``resistivity=off`` (the artificial
@@ -36,7 +36,7 @@ from jaxspmhd.integration.rates import compute_rates
 from jaxspmhd.problems.galaxy import in_cylinder
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.studies._script import run_script
-from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energy_and_rate
+from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energies_and_rates
 
 TERMS = {
     "artificial_resistivity": {"resistivity": "off"},
@@ -59,9 +59,10 @@ def field_budget(
             rates = compute_rates(
                 variant.config, variant.params, state, nbr, state.time, variant.scheme
             )
-            return magnetic_energy_and_rate(
+            energy, change = magnetic_energies_and_rates(
                 variant, state, nbr, rates.magnetic_rate, weights
             )
+            return energy["raw_field"], change["raw_field"]
 
         energy, rate = jax.jit(arrays)(state, nbr, weights)  # one compiled program
         return float(energy), float(rate)

@@ -1,13 +1,15 @@
 """The magnetic energy of a snapshot in both of the vector potential's fields: the raw
 B = curl A (the field the scheme evolves, paper Sect. 2.1) and the B of the Lorentz force,
-smoothed by the kernel average of Eq. 10. The run's diagnostics (E_mag, E_tot) use the
-force's B; the smoothing lowers E_mag wherever B varies within a kernel, and the
-difference tells how much of a run's magnetic and total energy is that smoothing's.
-For direct induction, or with ``smooth_field=false``, the two are the same field.
+smoothed by the kernel average of Eq. 10. The run's diagnostics (E_mag, E_tot) use
+B = curl A; the smoothing lowers E_mag wherever B varies within a kernel, and the
+difference tells how much of the energy the force sees is that smoothing's. For direct
+induction, or with ``smooth_field=false``, the two are the same field.
 
 Run as ``python -m jaxspmhd.studies.field_energy SNAPSHOT [SNAPSHOT ...]``: one JSON
-line per snapshot with t, E_kin, E_therm, E_mag (the force's B), E_mag_raw, and the
-totals with each (E_tot, E_tot_raw; the cleaning energy E_clean included).
+line per snapshot with t, E_kin, E_therm, E_mag (B = curl A, as the diagnostics),
+E_mag_smoothed (the force's B), and the totals with each (E_tot, E_tot_smoothed; the
+cleaning energy E_clean included). The energies are computed again from A, so they
+hold also for snapshots of earlier versions, whose stored B was the force's.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ from jaxspmhd.studies.energy_budget import evaluation_list
 
 
 def field_energies(setup, state) -> dict[str, float]:
-    """E_mag = sum m |B|^2 / (2 rho) of ``state`` with the force's B and with the raw
-    B = curl A, from the density solve and the scheme's field on a fresh neighbour
+    """E_mag = sum m |B|^2 / (2 rho) of ``state`` with the raw B = curl A and with the
+    force's B, from the density solve and the scheme's field on a fresh neighbour
     list (one compiled program), with t, E_kin, E_therm and E_clean of the run's own
     diagnostics (:func:`~jaxspmhd.run.diagnostics.global_diagnostics`)."""
     nbr = evaluation_list(setup.config, state)
@@ -38,7 +40,7 @@ def field_energies(setup, state) -> dict[str, float]:
     out.update({k: diag[k] for k in ("t", "E_kin", "E_therm", "E_clean")})
     base = out["E_kin"] + out["E_therm"] + out["E_clean"]
     out["E_tot"] = base + out["E_mag"]
-    out["E_tot_raw"] = base + out["E_mag_raw"]
+    out["E_tot_smoothed"] = base + out["E_mag_smoothed"]
     return out
 
 
@@ -47,8 +49,8 @@ def _magnetic_energies(setup, state, nbr) -> dict[str, jax.Array]:
     dens = density_of(config, state, nbr)
     field = scheme.field(config, params, state, dens, nbr)
     return {
-        "E_mag": magnetic_energy(state.mass, dens.density, field.force_field),
-        "E_mag_raw": magnetic_energy(state.mass, dens.density, field.raw_field),
+        "E_mag": magnetic_energy(state.mass, dens.density, field.raw_field),
+        "E_mag_smoothed": magnetic_energy(state.mass, dens.density, field.force_field),
     }
 
 
