@@ -126,9 +126,9 @@ def compute_rates(
     active particles' loops read, and gets meaningless rates. The scheme's field
     loops (B = curl A and its smoothing) still run over every particle, as the active
     ones read their neighbours' B, except that with ``raw_field`` (N, 3), the other
-    particles' unsmoothed B, and ``force_field`` (N, 3), their force's B, the vector
-    potential's curl and smoothing run over the active rows too (not with the
-    resistivity switch, whose alpha_B every pair reads). The rates'
+    particles' unsmoothed B, and ``force_field`` (N, 3), their force's B (both or
+    neither), the vector potential's curl and smoothing run over the active rows too
+    (not with the resistivity switch, whose alpha_B every pair reads). The rates'
     ``magnetic_field`` is the force's B, ``raw_magnetic_field`` the unsmoothed B, which
     the state keeps (:func:`rate_fields`). ``dark_rows`` (L,)
     (collisionless ids padded with M), with ``rows``: the collisionless particles whose
@@ -151,6 +151,7 @@ def compute_rates(
     partial = (
         rows is not None
         and raw_field is not None
+        and force_field is not None
         and not (getattr(scheme, "resistivity", False) and scheme.resistivity_switch)
     )
     if partial:
