@@ -47,25 +47,30 @@ def evaluation_list(config, state):
     )
 
 
-def magnetic_energies_and_rates(setup, state, nbr, magnetic_rate, weights=None):
-    """({field: E_mag}, {field: dE_mag/dt}) of ``state`` along its rates, as arrays
-    (traceable), for both fields of :class:`~jaxspmhd.schemes.base.MagneticField`:
-    ``"raw_field"`` (B = curl A for the vector potential, the diagnostics' field) and
-    ``"force_field"`` (the force's B, smoothed by Eq. 10). E_mag = sum w m |B|^2 /
-    (2 rho) (w = ``weights`` (N,), 1 by default) through the density solve and the
-    scheme's field, differentiated by one ``jax.jvp`` with the positions moving with v
-    and the evolved field with ``magnetic_rate``."""
+def magnetic_energies(setup, state, nbr, weights=None) -> dict[str, jax.Array]:
+    """{field: E_mag} of ``state`` (traceable) for both fields of
+    :class:`~jaxspmhd.schemes.base.MagneticField`: ``"raw_field"`` (B = curl A for the
+    vector potential, the diagnostics' field) and ``"force_field"`` (the force's B,
+    smoothed by Eq. 10). E_mag = sum w m |B|^2 / (2 rho) (w = ``weights`` (N,), 1 by
+    default) from the density solve and the scheme's field on ``nbr``."""
     config, scheme, params = setup.config, setup.scheme, setup.params
     m = state.mass if weights is None else weights * state.mass
+    dens = density_of(config, state, nbr)
+    field = scheme.field(config, params, state, dens, nbr)
+    return {
+        which: magnetic_energy(m, dens.density, getattr(field, which))
+        for which in ("raw_field", "force_field")
+    }
+
+
+def magnetic_energies_and_rates(setup, state, nbr, magnetic_rate, weights=None):
+    """({field: E_mag}, {field: dE_mag/dt}) of ``state`` along its rates, as arrays
+    (traceable): :func:`magnetic_energies` differentiated by one ``jax.jvp`` with the
+    positions moving with v and the evolved field with ``magnetic_rate``."""
 
     def e_mag(position, magnetic):
         moved = state.replace(position=position, magnetic=magnetic)
-        dens = density_of(config, moved, nbr)
-        field = scheme.field(config, params, moved, dens, nbr)
-        return {
-            which: magnetic_energy(m, dens.density, getattr(field, which))
-            for which in ("raw_field", "force_field")
-        }
+        return magnetic_energies(setup, moved, nbr, weights)
 
     return jax.jvp(e_mag, (state.position, state.magnetic), (state.velocity, magnetic_rate))
 

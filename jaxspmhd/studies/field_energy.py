@@ -20,12 +20,10 @@ import json
 
 import jax
 
-from jaxspmhd.integration.rates import density_of
 from jaxspmhd.problems.restart import setup_from_snapshot
 from jaxspmhd.run.diagnostics import global_diagnostics
-from jaxspmhd.sph.mhd import magnetic_energy
 from jaxspmhd.studies._script import run_script
-from jaxspmhd.studies.energy_budget import evaluation_list
+from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energies
 
 
 def field_energies(setup, state) -> dict[str, float]:
@@ -34,24 +32,17 @@ def field_energies(setup, state) -> dict[str, float]:
     list (one compiled program), with t, E_kin, E_therm and E_clean of the run's own
     diagnostics (:func:`~jaxspmhd.run.diagnostics.global_diagnostics`)."""
     nbr = evaluation_list(setup.config, state)
-    terms = jax.jit(functools.partial(_magnetic_energies, setup))(state, nbr)
-    out = {k: float(v) for k, v in terms.items()}
+    energies = jax.jit(functools.partial(magnetic_energies, setup))(state, nbr)
+    out = {
+        "E_mag": float(energies["raw_field"]),
+        "E_mag_smoothed": float(energies["force_field"]),
+    }
     diag = global_diagnostics(state, setup.scheme)
     out.update({k: diag[k] for k in ("t", "E_kin", "E_therm", "E_clean")})
     base = out["E_kin"] + out["E_therm"] + out["E_clean"]
     out["E_tot"] = base + out["E_mag"]
     out["E_tot_smoothed"] = base + out["E_mag_smoothed"]
     return out
-
-
-def _magnetic_energies(setup, state, nbr) -> dict[str, jax.Array]:
-    config, scheme, params = setup.config, setup.scheme, setup.params
-    dens = density_of(config, state, nbr)
-    field = scheme.field(config, params, state, dens, nbr)
-    return {
-        "E_mag": magnetic_energy(state.mass, dens.density, field.raw_field),
-        "E_mag_smoothed": magnetic_energy(state.mass, dens.density, field.force_field),
-    }
 
 
 def main(argv=None) -> int:
