@@ -190,9 +190,15 @@ def diffusion_pair(a, b, geom, q_ab, b_ab=None):
     Returns (sum terms for Q without 2 eta rho_a, heating without -eta)."""
     rho_ab = 0.5 * (a.density + b.density)
     coeff = b.mass / rho_ab**2 * geom.dw_a * geom.inv_r
+    return coeff * q_ab, coeff * _squared_field_jump(a, b, b_ab)
+
+
+def _squared_field_jump(a, b, b_ab=None):
+    """|B_a - B_b|^2 (K,) of a pair, from ``b_ab`` (3, K) where given, else from the
+    force's B of ``a`` and ``b``."""
     if b_ab is None:
         b_ab = a.magnetic_field[:, None] - b.magnetic_field
-    return coeff * q_ab, coeff * jnp.sum(b_ab * b_ab, axis=0)
+    return jnp.sum(b_ab * b_ab, axis=0)
 
 
 def add_dissipation(rate, params, dens, lap, resistive):
@@ -241,9 +247,7 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None):
     f_a = geom.dw_a * a.inverse_omega_density2
     f_b = geom.dw_b * b.inverse_omega_density2
     coeff = 0.5 * b.mass * alpha * v_sig * (f_a + f_b)
-    if b_ab is None:
-        b_ab = a.magnetic_field[:, None] - b.magnetic_field
-    return coeff * q_ab, -0.5 * coeff * jnp.sum(b_ab * b_ab, axis=0), -coeff
+    return coeff * q_ab, -0.5 * coeff * _squared_field_jump(a, b, b_ab), -coeff
 
 
 @runtime_checkable
