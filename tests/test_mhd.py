@@ -355,8 +355,8 @@ def test_kinematic_div_b_in_a_random_flow():
         f"(curl operator level {level:.2e}); direct induction {di0:.2e} -> {di1:.2e}, "
         f"without cleaning {raw1:.2e}"
     )
-    # Measured: VP 3.1e-2 against a curl level of 2.7e-2 at t = 0.15; DI 1.2e-2 with
-    # cleaning and 2.2e-2 without (cleaning removes 42%).
+    # Measured: VP 3.33e-2 against a curl level of 2.86e-2 at t = 0.152; DI 1.35e-2
+    # with cleaning and 2.33e-2 without (cleaning removes 42%).
     assert vp1 < 2.0 * level
     assert di1 < 0.75 * raw1
 
