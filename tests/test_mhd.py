@@ -435,7 +435,7 @@ def test_brio_wu_vector_potential_stays_planar_at_n768():
     """The default eta = 1e-4 keeps the vector potential's contact in the plane at
     n = 768: measured max |v_z| 0.094 at t = 0.1 (one output), where the ideal run
     (eta = 0) reaches |v_z| 5.8 and +7.6% in total energy by t = 0.08
-    (docs/validation.md; 1190 s on 2 cores beside other runs)."""
+    (docs/validation.md; with the energy test below, one run, 683 s on 2 cores)."""
     t_end, vz, _ = brio_wu_vector_potential_n768()
     assert t_end == pytest.approx(0.1)
     assert vz < 0.15, vz
