@@ -101,3 +101,41 @@ def test_field_budget_gives_the_decay_to_the_explicit_diffusion(scheme):
     assert budget["d_ln_E_mag"] == pytest.approx(budget["explicit_diffusion"], rel=1e-9)
     assert abs(budget["artificial_resistivity"]) < 1e-9 * decay
     assert abs(budget["induction_and_cleaning"]) < 1e-9 * decay
+
+
+@pytest.mark.parametrize("heating", ["exact", "pair"])
+def test_diffusion_heating_at_a_current_sheet(heating):
+    """Brio-Wu's initial current sheet (B_y flips across one smoothing length), where
+    the SPH Laplacian of A and the pair estimate of eta |curl B|^2 part: the exact
+    heating (the adjoint of the curl) returns the magnetic energy the diffusion takes
+    from B = curl A to round-off; the pair heating |B_ab|^2 gives 0.37 times the loss
+    here (measured at n = 24; 1.2-1.7 times later in the run, docs/validation.md),
+    which is why it is not the default."""
+    from jaxspmhd.integration.rates import compute_rates
+    from jaxspmhd.studies.energy_budget import evaluation_list, magnetic_energies_and_rates
+
+    setup = jsm.build_setup(
+        "brio-wu", n=24, dtype="float64", diffusion="on", diffusion_heating=heating
+    )
+    config, state = setup.config, setup.state
+    nbr = evaluation_list(config, state)
+
+    @jax.jit
+    def heat_and_loss(eta):
+        def budget(eta):
+            params = setup.params.replace(eta=eta)
+            rates = compute_rates(config, params, state, nbr, state.time, setup.scheme)
+            _, d_mag = magnetic_energies_and_rates(setup, state, nbr, rates.magnetic_rate)
+            return jnp.sum(state.mass * rates.energy_rate), d_mag["raw_field"]
+
+        heat_0, d_mag_0 = budget(jnp.zeros_like(eta))
+        heat, d_mag = budget(eta)
+        return heat - heat_0, d_mag_0 - d_mag
+
+    heat, loss = (float(v) for v in heat_and_loss(jnp.asarray(1e-3)))
+    print(f"{heating}: magnetic energy removed {loss:.10e}, heat {heat:.10e}")
+    assert loss > 0
+    if heating == "exact":
+        assert abs(heat / loss - 1.0) < 1e-10
+    else:
+        assert abs(heat / loss - 1.0) > 0.5

@@ -433,22 +433,20 @@ def brio_wu_vector_potential_n768() -> tuple[float, float, float]:
 @pytest.mark.slow
 def test_brio_wu_vector_potential_stays_planar_at_n768():
     """The default eta = 1e-4 keeps the vector potential's contact in the plane at
-    n = 768: measured max |v_z| 0.094 at t = 0.1 (one output), where the ideal run
+    n = 768: measured max |v_z| 0.083 at t = 0.1 (one output), where the ideal run
     (eta = 0) reaches |v_z| 5.8 and +7.6% in total energy by t = 0.08
-    (docs/validation.md; with the energy test below, one run, 683 s on 2 cores)."""
+    (docs/validation.md; with the energy test below, one run, 1460 s on 2 cores
+    beside another run)."""
     t_end, vz, _ = brio_wu_vector_potential_n768()
     assert t_end == pytest.approx(0.1)
     assert vz < 0.15, vz
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="total energy +0.537% at n = 768 with B = curl A and its Ohmic heating "
-    "(+0.351% with the smoothed B of earlier versions; +0.399% at the default "
-    "n = 192): the 0.5% target is not met at n = 768 (docs/validation.md)",
-)
 def test_brio_wu_vector_potential_total_energy_within_half_a_percent_at_n768():
+    """Total energy to t = 0.1 at n = 768 within 0.5%: measured +0.373% with the exact
+    heating of the diffusion (+0.537% with the pair heating, whose heat departs from
+    the magnetic energy the diffusion removes at the jumps; docs/validation.md)."""
     _, _, change = brio_wu_vector_potential_n768()
     assert abs(change) < 0.005, change
 

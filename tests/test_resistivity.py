@@ -164,12 +164,15 @@ def test_timestep_keeps_the_resistivity_inside_the_stability_region():
     assert dt_on * lam < 2.0
 
 
-def test_vector_potential_resistivity_balances_heating_to_leading_order():
+@pytest.mark.parametrize("heating", ["exact", "pair"])
+def test_vector_potential_resistivity_heating_returns_the_field_energy(heating):
     """Vector potential with resistivity on: the extra dA/dt lowers E_mag (through the
-    SPH curl of dA/dt) at the rate the reported heating adds, up to the discretisation
-    error (measured 2.7% at n = 12, 1.0% at n = 16, 0.02% at n = 24), with random
-    particle velocities so the effective eta is statistically uniform (where eta varies
-    in space the A and B diffusion forms differ by grad eta terms)."""
+    SPH curl of dA/dt) at the rate the reported heating adds. The exact heating (the
+    adjoint of the curl) returns it to round-off; the pair heating |B_ab|^2 up to the
+    discretisation error (measured 2.7% at n = 12, 1.0% at n = 16, 0.02% at n = 24),
+    with random particle velocities so the effective eta is statistically uniform
+    (where eta varies in space the A and B diffusion forms differ by grad eta
+    terms)."""
     setup = build_setup("sound-wave", n=16, amplitude=0.0, dtype="float64")
     x = np.asarray(setup.state.position)
     k = 2 * np.pi
@@ -177,11 +180,11 @@ def test_vector_potential_resistivity_balances_heating_to_leading_order():
     a[:, 2] = np.sin(k * x[:, 0]) / k  # B_y = -cos(k x)
     v = 0.2 * np.random.default_rng(1).normal(size=x.shape)
     state = setup.state.replace(magnetic=jnp.asarray(a), velocity=jnp.asarray(v))
-    on_scheme = VectorPotential(resistivity=True, smooth=False)
+    on_scheme = VectorPotential(resistivity=True, smooth=False, heating=heating)
     off_scheme = VectorPotential(smooth=False)
     on = rates(on_scheme, state, config=setup.config)
     off = rates(off_scheme, state, config=setup.config)
-    heating = float(np.sum(state.mass * (on.energy_rate - off.energy_rate)))
+    heat = float(np.sum(state.mass * (on.energy_rate - off.energy_rate)))
     config = setup.config
     nbr = build_neighbour_list(
         state.position, state.smoothing_length, config.box, config.kernel.support
@@ -191,9 +194,9 @@ def test_vector_potential_resistivity_balances_heating_to_leading_order():
     rate = state.replace(magnetic=on.magnetic_rate - off.magnetic_rate)
     db = off_scheme.field(config, setup.params, rate, dens, nbr).raw_field
     d_mag = float(jnp.sum(state.mass / dens.density * jnp.sum(b * db, axis=1)))
-    print(f"vector potential: dE_mag/dt {d_mag:.5e}, heating {heating:.5e}")
-    assert d_mag < 0 and heating > 0
-    assert abs(d_mag + heating) < 0.02 * heating
+    print(f"vector potential: dE_mag/dt {d_mag:.10e}, heat {heat:.10e}")
+    assert d_mag < 0 and heat > 0
+    assert abs(d_mag + heat) < (1e-12 if heating == "exact" else 0.02) * heat
 
 
 def density(config, state, nbr):

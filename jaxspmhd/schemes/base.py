@@ -177,7 +177,7 @@ def field_loop(config, params, state, dens, nbr, b, *, smooth: bool, switch: boo
     return force_field, divergence, alpha_b * jnp.minimum(ratio, 1.0)
 
 
-def diffusion_pair(a, b, geom, q_ab, b_ab=None):
+def diffusion_pair(a, b, geom, q_ab, b_ab=None, heat: bool = True):
     """Explicit diffusion of one pair (paper Eq. 12, rho_ab the pair mean):
     m_b / rho_ab^2 Q_ab (dW/dr)/r for dQ_a/dt = 2 eta_a rho_a sum_b (...), and its Ohmic
     heating m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r, summed into du_a/dt = -eta_a sum_b (...):
@@ -187,10 +187,11 @@ def diffusion_pair(a, b, geom, q_ab, b_ab=None):
     it is the same estimate of eta |curl B|^2 / rho from ``b_ab`` (3, K), the pair's
     B = curl A difference (the field whose energy the diagnostics count; default: the
     force's B of ``a`` and ``b``).
-    Returns (sum terms for Q without 2 eta rho_a, heating without -eta)."""
+    Returns (sum terms for Q without 2 eta rho_a, heating without -eta, or None
+    without ``heat``)."""
     rho_ab = 0.5 * (a.density + b.density)
     coeff = b.mass / rho_ab**2 * geom.dw_a * geom.inv_r
-    return coeff * q_ab, coeff * _squared_field_jump(a, b, b_ab)
+    return coeff * q_ab, coeff * _squared_field_jump(a, b, b_ab) if heat else None
 
 
 def _squared_field_jump(a, b, b_ab=None):
@@ -204,23 +205,26 @@ def _squared_field_jump(a, b, b_ab=None):
 def add_dissipation(rate, params, dens, lap, resistive):
     """The rate of the evolved field (N, 3) with the sums of :func:`diffusion_pair`
     (``lap``) and :func:`resistive_pair` (``resistive``) added where they were summed
-    (None: not), the heating they give and the resistivity's diagonal rate
-    rho_a sum_b |c_ab| (None without it): (rate, du/dt, rate or None)."""
+    (None: not), the heating they give (of the pair sums that were summed) and the
+    resistivity's diagonal rate rho_a sum_b |c_ab| (None without it):
+    (rate, du/dt, rate or None)."""
     heat = []
     if lap is not None:
         eta = jnp.broadcast_to(params.eta, dens.density.shape)
         rate = rate + (2.0 * eta * dens.density)[:, None] * lap[0]
-        heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
+        if lap[1] is not None:
+            heat.append(-eta * lap[1])  # Ohmic heating of the diffusion
     resistive_rate = None
     if resistive is not None:
         rate = rate + dens.density[:, None] * resistive[0]
-        heat.append(resistive[1])
+        if resistive[1] is not None:
+            heat.append(resistive[1])
         resistive_rate = dens.density * resistive[2]
     heating = sum(heat[1:], heat[0]) if heat else jnp.zeros_like(dens.density)
     return rate, heating, resistive_rate
 
 
-def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None):
+def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None, heat: bool = True):
     """Artificial resistivity of one pair (Price et al. 2018, Eqs. 32-35):
     dQ_a/dt = rho_a sum_b c_ab Q_ab and du_a/dt = -(1/2) sum_b c_ab |B_ab|^2 with
     c_ab = (m_b / 2) alpha_ab v_sig,B [F_ab(h_a)/(Omega_a rho_a^2)
@@ -238,7 +242,8 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None):
     values (B is their ``magnetic_field``, alpha_B their scheme's
     ``resistivity_alpha``); ``q_ab`` (3, K) is Q_a - Q_b; ``b_ab`` (3, K), optional, the
     B difference the heating takes (the vector potential's B = curl A).
-    Returns (sum terms for Q without rho_a, heating, |c_ab|)."""
+    Returns (sum terms for Q without rho_a, heating or None without ``heat``,
+    |c_ab|)."""
     if speed == "fast":
         v_sig = jnp.maximum(a.signal_speed, b.signal_speed)
     else:
@@ -247,7 +252,8 @@ def resistive_pair(a, b, geom, q_ab, speed: str = "shear", b_ab=None):
     f_a = geom.dw_a * a.inverse_omega_density2
     f_b = geom.dw_b * b.inverse_omega_density2
     coeff = 0.5 * b.mass * alpha * v_sig * (f_a + f_b)
-    return coeff * q_ab, -0.5 * coeff * _squared_field_jump(a, b, b_ab), -coeff
+    heating = -0.5 * coeff * _squared_field_jump(a, b, b_ab) if heat else None
+    return coeff * q_ab, heating, -coeff
 
 
 @runtime_checkable

@@ -32,6 +32,7 @@ from jaxspmhd.sph.operators import pair_sum
 
 GAUGE_GRADIENTS = ("symmetric", "difference")
 LINEAR_PARTS = ("exact", "sph")
+HEATINGS = ("exact", "pair")
 
 
 class VectorPotentialParticle(NamedTuple):
@@ -44,6 +45,8 @@ class VectorPotentialParticle(NamedTuple):
     # (N, 3) B = curl A before the smoothing, for the heating of the diffusion and the
     # resistivity (None when they are off or B is not smoothed: the force's B is it)
     field: jax.Array | None = None
+    # (N, 3) B / (Omega rho^2) of that field, for the exact heating (None: pair heating)
+    heating_field: jax.Array | None = None
 
 
 @dataclass(frozen=True)
@@ -62,9 +65,17 @@ class VectorPotential:
       paper's, does not and grows without bound in Orszag-Tang at 128^2;
       with ``Config.fixed_particles`` (kinematic, particles at rest) the Eulerian rate,
       the advection -(v_a . grad) A_a added: the paper form is then v_a x (curl A)_a;
-      plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), which heats
-      the gas by du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r (Ohmic, with
-      the unsmoothed B = curl A),
+      plus eta_a 2 rho_a sum_b m_b / rho_ab^2 A_ab (dW/dr)/r (Eq. 11-12), D_a in all,
+      which heats the gas (``heating``, unsmoothed B = curl A in both) by
+      ``"exact"``: du_a/dt = D_a . S_a, S_a = sum_b m_b [B_a/(Omega_a rho_a^2) x
+        grad_a W_ab(h_a) + B_b/(Omega_b rho_b^2) x grad_a W_ab(h_b)], the adjoint of
+        the SPH curl, so sum_a m_a du_a/dt is minus the rate sum_a (m_a/rho_a) B_a .
+        (curl D)_a at which D changes E_mag: the heat is the energy removed, to
+        round-off (:meth:`heating_weight`); per particle it may be negative;
+      ``"pair"``: du_a/dt = -eta_a sum_b m_b / rho_ab^2 |B_ab|^2 (dW/dr)/r, the Ohmic
+        eta |curl B|^2 / rho to leading order, positive pair by pair, but at jumps
+        0.37 to 1.7 times the loss (docs/validation.md, Brio-Wu);
+      the artificial resistivity's rate (``resistivity``) heats in the same way,
     dphi/dt = -c_h^2 div A - cleaning_damping c_h phi / h - (div v) phi / 2 (Eq. 6), with
       c_h = cleaning_speed x fast speed, div A from Eq. 7 (``gauge_cleaning`` off: phi
       stays 0, the gauge is the one Eq. 5 keeps by itself),
@@ -89,6 +100,7 @@ class VectorPotential:
     gauge_cleaning: bool = True
     gauge_gradient: str = "symmetric"
     linear_part: str = "sph"
+    heating: str = "exact"
     magnetic = True
     OPTIONS: ClassVar[dict[str, Option]] = {
         "galilean": Option(
@@ -112,6 +124,13 @@ class VectorPotential:
             choices=LINEAR_PARTS,
         ),
         "smooth_field": Option(bool, True, "smooth B with Eq. 10 before the force"),
+        "diffusion_heating": Option(
+            str,
+            "exact",
+            "heating of the diffusion and resistivity: exact (the magnetic energy their "
+            "rate removes, per particle) or pair (positive pair terms |B_ab|^2)",
+            choices=HEATINGS,
+        ),
         "diffusion": Option(
             str, "auto", "sum eta lap A (Eq. 11-12); auto: when eta != 0", choices=SWITCH
         ),
@@ -133,6 +152,7 @@ class VectorPotential:
         check_resistivity_speed(self)
         check_choice(self, "gauge_gradient", GAUGE_GRADIENTS)
         check_choice(self, "linear_part", LINEAR_PARTS)
+        check_choice(self, "heating", HEATINGS)
         gradient = np.asarray(self.linear_gradient, dtype=np.float64)
         if gradient.shape != (3, 3) or not np.all(np.isfinite(gradient)):
             raise InputError(
@@ -156,6 +176,7 @@ class VectorPotential:
             gauge_cleaning=bool(values["gauge_cleaning"]),
             gauge_gradient=str(values["gauge_gradient"]),
             linear_part=str(values["linear_part"]),
+            heating=str(values["diffusion_heating"]),
         )
 
     def _gradient(self, dtype):
@@ -242,13 +263,18 @@ class VectorPotential:
             # periodic faces (B is unaffected).
             gradient = self._gradient(state.magnetic.dtype)
             total = state.magnetic + state.position @ gradient.T
-        heated = self.smooth and (self.diffusion or self.resistivity)
+        dissipative = self.diffusion or self.resistivity
+        exact = dissipative and self.heating == "exact"
+        weighted = None
+        if exact:
+            weighted = field.raw_field / (dens.omega * dens.density**2)[:, None]
         return VectorPotentialParticle(
             vector_potential=state.magnetic,
             gauge_scalar=state.cleaning,
             total_vector_potential=total,
             resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
-            field=field.raw_field if heated else None,
+            field=field.raw_field if dissipative and self.smooth and not exact else None,
+            heating_field=weighted,
         )
 
     def induction_term(self, config, a, b, pair, geom):
@@ -280,24 +306,46 @@ class VectorPotential:
         # heating takes the B = curl A differences, the field whose energy they remove.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
         b_ab = None if own.field is None else own.field[:, None] - other.field
-        lap = diffusion_pair(a, b, geom, periodic_ab, b_ab) if self.diffusion else None
-        resistive = (
-            resistive_pair(a, b, geom, periodic_ab, self.resistivity_speed, b_ab)
-            if self.resistivity
-            else None
-        )
-        return rate, div, lap, resistive
+        pair_heat = own.heating_field is None
+        lap = None
+        if self.diffusion:
+            lap = diffusion_pair(a, b, geom, periodic_ab, b_ab, pair_heat)
+        resistive = None
+        if self.resistivity:
+            resistive = resistive_pair(
+                a, b, geom, periodic_ab, self.resistivity_speed, b_ab, pair_heat
+            )
+        weight = None
+        if own.heating_field is not None:
+            weight = self.heating_weight(b, geom, own.heating_field, other.heating_field)
+        return rate, div, lap, resistive, weight
+
+    @staticmethod
+    def heating_weight(b, geom, weighted_a, weighted_b):
+        """The pair's term of S_a (class docstring, ``heating="exact"``): m_b
+        [w_a x grad_a W_ab(h_a) + w_b x grad_a W_ab(h_b)], w = B/(Omega rho^2).
+
+        For fixed positions E_mag = sum_a (m_a/rho_a) |B_a|^2/2 with B = curl A, B_a =
+        -(1/(Omega_a rho_a)) sum_b m_b grad_a W_ab(h_a) x (A_a - A_b), changes along
+        dA/dt = D at sum_a (m_a/rho_a) B_a . (curl D)_a = -sum_a m_a D_a . S_a:
+        B . (g x D) = D . (B x g), and swapping a and b in the D_b terms
+        (grad_b W_ba(h_b) = -grad_a W_ab(h_b)) gives the second term."""
+        # one cross product: w_a x g dw_a + w_b x g dw_b = (dw_a w_a + dw_b w_b) x g
+        both = geom.dw_a * weighted_a[:, None] + geom.dw_b * weighted_b
+        return b.mass * jnp.cross(both, geom.r_hat, axis=0)
 
     def induction_rates(self, config, params, state, dens, field, sums, div_v, fast):
-        rate, div, lap, resistive = sums
+        rate, div, lap, resistive, weight = sums
         gradient = self._gradient(state.magnetic.dtype)
         norm = dens.omega * dens.density
         div_a = -div / norm
-        # The resistivity's heating comes from the B differences: the Ohmic loss of the
-        # same diffusion to leading order (eta |curl B|^2 with eta = alpha v_sig |r| / 2).
-        da, heating, resistive_rate = add_dissipation(
-            -rate / norm[:, None], params, dens, lap, resistive
-        )
+        ideal = -rate / norm[:, None]
+        # The pair heating comes from the B differences: the Ohmic loss of the same
+        # diffusion to leading order (eta |curl B|^2, for the resistivity with
+        # eta = alpha v_sig |r| / 2); the exact heating is D_a . S_a.
+        da, heating, resistive_rate = add_dissipation(ideal, params, dens, lap, resistive)
+        if weight is not None:
+            heating = jnp.sum((da - ideal) * weight, axis=-1)
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v. At rest G x stays, and
         # the same -G v is the exact -(v . grad)(G x) of the Eulerian rate when the
