@@ -194,6 +194,11 @@ class VectorPotential:
         return self.linear_part == "sph" and _has_linear_part(self.linear_gradient)
 
     @property
+    def _exact_heating(self) -> bool:
+        """Whether the diffusion or the resistivity heats with D_a . S_a."""
+        return (self.diffusion or self.resistivity) and self.heating == "exact"
+
+    @property
     def _exact_linear_part(self) -> bool:
         return self.linear_part == "exact" and _has_linear_part(self.linear_gradient)
 
@@ -263,8 +268,8 @@ class VectorPotential:
             # periodic faces (B is unaffected).
             gradient = self._gradient(state.magnetic.dtype)
             total = state.magnetic + state.position @ gradient.T
-        dissipative = self.diffusion or self.resistivity
-        exact = dissipative and self.heating == "exact"
+        exact = self._exact_heating
+        pair_heated = (self.diffusion or self.resistivity) and self.smooth and not exact
         weighted = None
         if exact:
             weighted = field.raw_field / (dens.omega * dens.density**2)[:, None]
@@ -273,7 +278,7 @@ class VectorPotential:
             gauge_scalar=state.cleaning,
             total_vector_potential=total,
             resistivity_alpha=field.resistivity_alpha if self.resistivity else None,
-            field=field.raw_field if dissipative and self.smooth and not exact else None,
+            field=field.raw_field if pair_heated else None,
             heating_field=weighted,
         )
 
@@ -306,7 +311,7 @@ class VectorPotential:
         # heating takes the B = curl A differences, the field whose energy they remove.
         periodic_ab = own.vector_potential[:, None] - other.vector_potential
         b_ab = None if own.field is None else own.field[:, None] - other.field
-        pair_heat = own.heating_field is None
+        pair_heat = not self._exact_heating
         lap = None
         if self.diffusion:
             lap = diffusion_pair(a, b, geom, periodic_ab, b_ab, pair_heat)
@@ -316,7 +321,7 @@ class VectorPotential:
                 a, b, geom, periodic_ab, self.resistivity_speed, b_ab, pair_heat
             )
         weight = None
-        if own.heating_field is not None:
+        if self._exact_heating:
             weight = self.heating_weight(b, geom, own.heating_field, other.heating_field)
         return rate, div, lap, resistive, weight
 
@@ -339,13 +344,17 @@ class VectorPotential:
         gradient = self._gradient(state.magnetic.dtype)
         norm = dens.omega * dens.density
         div_a = -div / norm
-        ideal = -rate / norm[:, None]
         # The pair heating comes from the B differences: the Ohmic loss of the same
         # diffusion to leading order (eta |curl B|^2, for the resistivity with
-        # eta = alpha v_sig |r| / 2); the exact heating is D_a . S_a.
-        da, heating, resistive_rate = add_dissipation(ideal, params, dens, lap, resistive)
+        # eta = alpha v_sig |r| / 2); the exact heating is D_a . S_a, with D_a summed
+        # on its own (not recovered from the total rate, which would cost D its
+        # precision where the ideal rate is much larger).
+        dissipation, heating, resistive_rate = add_dissipation(
+            jnp.zeros_like(state.magnetic), params, dens, lap, resistive
+        )
+        da = -rate / norm[:, None] + dissipation
         if weight is not None:
-            heating = jnp.sum((da - ideal) * weight, axis=-1)
+            heating = jnp.sum(dissipation * weight, axis=-1)
         # The state holds A_periodic = A - G x: as the particle moves, G x changes by
         # G v dt on its own, so dA_periodic/dt = dA/dt - G v. At rest G x stays, and
         # the same -G v is the exact -(v . grad)(G x) of the Eulerian rate when the
