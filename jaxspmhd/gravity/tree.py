@@ -130,21 +130,23 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     m = jnp.asarray(mass, dtype)[order]
     index = jnp.arange(n)
 
-    starts, ends = [], []
-    for level in range(levels + 1):
-        if level <= KEY_LEVELS:
-            prefix = (high >> (3 * (KEY_LEVELS - level)),)
-        else:
-            prefix = (high, low >> (3 * (levels - level)))
-        changes = jnp.zeros(n - 1, bool)
-        for word in prefix:
-            changes = changes | (word[1:] != word[:-1])
-        opens = jnp.concatenate([jnp.ones(1, bool), changes])
-        closes = jnp.concatenate([changes, jnp.ones(1, bool)])
-        starts.append(lax.cummax(jnp.where(opens, index, 0)))
-        ends.append(lax.cummin(jnp.where(closes, index + 1, n), reverse=True))
-    start = jnp.stack(starts, axis=1)  # (N, L + 1): the block holding each particle
-    count = jnp.stack(ends, axis=1) - start
+    # Each particle's block at every level, all levels at once: a level-l block is a
+    # run of equal key prefixes. Up to KEY_LEVELS the prefix is the first word shifted;
+    # below, the first word whole and the second shifted (a shift by 30 empties a word).
+    level = jnp.arange(levels + 1)
+    high_shift = 3 * jnp.maximum(KEY_LEVELS - level, 0)
+    low_shift = jnp.where(level <= KEY_LEVELS, 3 * KEY_LEVELS, 3 * (levels - level))
+    changes = jnp.zeros((levels + 1, n - 1), bool)
+    for word, shift in ((high, high_shift), (low, low_shift)):
+        prefix = word[None, :] >> shift[:, None]
+        changes = changes | (prefix[:, 1:] != prefix[:, :-1])
+    ones = jnp.ones((levels + 1, 1), bool)
+    opens = jnp.concatenate([ones, changes], axis=1)
+    closes = jnp.concatenate([changes, ones], axis=1)
+    starts = lax.cummax(jnp.where(opens, index, 0), axis=1)
+    ends = lax.cummin(jnp.where(closes, index + 1, n), axis=1, reverse=True)
+    start = starts.T  # (N, L + 1): the block holding each particle
+    count = ends.T - start
     first = start == index[:, None]
     parent_open = jnp.concatenate(
         [jnp.ones((n, 1), bool), count[:, :-1] > leaf_size], axis=1
@@ -176,11 +178,16 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     group_start = group_start.astype(jnp.int32)
     group_end = jnp.concatenate([group_start[1:], jnp.array([n], jnp.int32)])
 
-    # Moments about each particle's cell centre at every level, summed into its node.
-    moments = jnp.zeros((capacity, 10), dtype)
-    nodes_of = []
-    for level in range(levels + 1):
-        width = size / 2**level
+    def node_of(level):
+        """The node (N,) that holds each particle at ``level``; ``capacity`` where its
+        block there is not a node."""
+        flat_of = start[:, level] * (levels + 1) + level
+        return jnp.where(valid[flat_of], rank[flat_of], capacity)
+
+    def add_level(level, moments):
+        """Moments about each particle's cell centre at ``level``, summed into its
+        node (one loop body for every level keeps the compiled program small)."""
+        width = size / jnp.left_shift(1, level).astype(dtype)  # exact: a power of 2
         centre = lo + ((q >> (levels - level)).astype(dtype) + 0.5) * width
         y = x - lax.stop_gradient(centre)
         row = jnp.concatenate(
@@ -192,10 +199,9 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
             ],
             axis=1,
         )
-        flat_of = start[:, level] * (levels + 1) + level
-        node_of = jnp.where(valid[flat_of], rank[flat_of], capacity)
-        nodes_of.append(node_of)
-        moments = moments + jax.ops.segment_sum(row, node_of, num_segments=capacity)
+        return moments + jax.ops.segment_sum(row, node_of(level), num_segments=capacity)
+
+    moments = lax.fori_loop(0, levels + 1, add_level, jnp.zeros((capacity, 10), dtype))
     node_mass = moments[:, 0]
     safe_mass = jnp.where(node_mass > 0, node_mass, 1.0)
     offset = moments[:, 1:4] / safe_mass[:, None]  # centre of mass - cell centre
@@ -218,12 +224,13 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     # farthest particle where that is beyond (the outliers in the edge cells).
     b_max = jnp.linalg.norm(offset, axis=1) + 0.5 * 3.0**0.5 * width
     fixed_sorted, fixed_com = fixed[order], lax.stop_gradient(com)
-    for node_of in nodes_of:
-        reach = jnp.linalg.norm(fixed_sorted - fixed_com[node_of], axis=1)
-        b_max = jnp.maximum(
-            b_max, jax.ops.segment_max(reach, node_of, num_segments=capacity)
-        )
-    b_max = lax.stop_gradient(b_max)
+
+    def reach_level(level, b_max):
+        node = node_of(level)
+        reach = jnp.linalg.norm(fixed_sorted - fixed_com[node], axis=1)
+        return jnp.maximum(b_max, jax.ops.segment_max(reach, node, num_segments=capacity))
+
+    b_max = lax.stop_gradient(lax.fori_loop(0, levels + 1, reach_level, b_max))
     return dict(
         order=order,
         group_start=group_start,
