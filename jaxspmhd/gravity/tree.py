@@ -226,6 +226,7 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     fixed_sorted, fixed_com = fixed[order], lax.stop_gradient(com)
 
     def reach_level(level, b_max):
+        """b_max raised to the farthest particle of each node at ``level``."""
         node = node_of(level)
         reach = jnp.linalg.norm(fixed_sorted - fixed_com[node], axis=1)
         return jnp.maximum(b_max, jax.ops.segment_max(reach, node, num_segments=capacity))
