@@ -133,9 +133,11 @@ def build_tree(position, mass, leaf_size: int, group_size: int):
     # Each particle's block at every level, all levels at once: a level-l block is a
     # run of equal key prefixes. Up to KEY_LEVELS the prefix is the first word shifted;
     # below, the first word whole and the second shifted (a shift by 30 empties a word).
-    level = jnp.arange(levels + 1)
-    high_shift = 3 * jnp.maximum(KEY_LEVELS - level, 0)
-    low_shift = jnp.where(level <= KEY_LEVELS, 3 * KEY_LEVELS, 3 * (levels - level))
+    every_level = jnp.arange(levels + 1)
+    high_shift = 3 * jnp.maximum(KEY_LEVELS - every_level, 0)
+    low_shift = jnp.where(
+        every_level <= KEY_LEVELS, 3 * KEY_LEVELS, 3 * (levels - every_level)
+    )
     changes = jnp.zeros((levels + 1, n - 1), bool)
     for word, shift in ((high, high_shift), (low, low_shift)):
         prefix = word[None, :] >> shift[:, None]
